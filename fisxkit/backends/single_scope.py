@@ -1,0 +1,120 @@
+"""``single-scope``: one index space (particle i stays at index i), a cell list rebuilt every
+step over spatially sorted copies of the fields a phase reads, fused kernels per phase."""
+from __future__ import annotations
+
+import time
+
+import numba
+import numpy as np
+
+from .. import fusion
+from .cells import CellList
+
+
+class SingleScope:
+    """The backend interface: ``forces(state)`` fills every accumulator; ``timings`` holds
+    seconds per part of the step (cells, each phase, bonds, bodies)."""
+
+    def __init__(self, model, state, params):
+        threads = params.get("threads") or numba.config.NUMBA_NUM_THREADS
+        numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
+        self.threads = numba.get_num_threads()
+        self.nchunks = max(8, self.threads)
+        self.model = model
+        self.plan = fusion.plan(model, state)
+        self.kernels = fusion.compile_module(self.plan, model.tables)
+        self.cells = CellList(state.n)
+        self.timings: dict[str, float] = {}
+        self.accumulators = sorted({o.name for d in model.dynamics for o in d.spec.outputs} | {"force"})
+        self._sorted = {}
+        self._buffers = {}
+        for phase, terms in self.plan.phases.items():
+            for f in getattr(self.kernels, f"GATHER_phase{phase}"):
+                arr = state.arrays[f]
+                self._sorted.setdefault(f, np.empty_like(arr))
+            if getattr(self.kernels, f"HALF_phase{phase}"):
+                for o in self.plan.outputs(terms):
+                    shape = (self.nchunks, state.n) + tuple(o.shape)
+                    self._buffers.setdefault(o.name, np.zeros(shape))
+        self._bonds = {t.index: _bond_csr(model.tables[t.bound.spec.table], state.n) for t in self.plan.bonds}
+        self.update_params()
+
+    def update_params(self):
+        """Re-read every dynamic's constants (after a controller changed them)."""
+        self.params = {f"P{i}": fusion.param_array(d.constants) for i, d in enumerate(self.model.dynamics)}
+        self._reach = []
+        for terms in self.plan.phases.values():
+            for t in terms:
+                self._reach.append(t)
+
+    def reach(self, state) -> float:
+        """Largest interaction distance of any pair dynamic for the current radii."""
+        r = 0.0
+        for t in self._reach:
+            args = {}
+            for a in t.reach_args:
+                if a[-2:] in ("_i", "_j"):
+                    args[a] = float(state.arrays[a[:-2]].max()) if state.n else 0.0
+                else:
+                    args[a] = t.bound.constants[a]
+            r = max(r, float(t.bound.module.reach(**args)))
+        return r
+
+    def _tick(self, key, t0):
+        now = time.perf_counter()
+        self.timings[key] = self.timings.get(key, 0.0) + now - t0
+        return now
+
+    def forces(self, state):
+        t0 = time.perf_counter()
+        for name in self.accumulators:
+            state.arrays[name].fill(0.0)
+        n = state.n
+        k = self.kernels
+        if self.plan.phases and n:
+            rc = self.reach(state)
+            self.cells.build(state.position, rc)
+            t0 = self._tick("cells", t0)
+            c = self.cells
+            for phase in self.plan.phases:
+                gather = getattr(k, f"GATHER_phase{phase}")
+                getattr(k, f"gather_phase{phase}")(c.order, *(state.arrays[f] for f in gather),
+                                                    *(self._sorted[f] for f in gather))
+                env = dict(n=n, nchunks=self.nchunks, order=c.order, scell=c.scell, cell_start=c.cell_start,
+                           nx=c.dims[0], ny=c.dims[1], nz=c.dims[2], rc2=rc * rc, **self.params)
+                for f in gather:
+                    env[f"s_{f}"] = self._sorted[f]
+                for name, buf in self._buffers.items():
+                    env[f"buf_{name}"] = buf
+                for name in self.accumulators:
+                    env[name] = state.arrays[name]
+                getattr(k, f"phase{phase}")(*(env[a] for a in getattr(k, f"ARGS_phase{phase}")))
+                t0 = self._tick(f"phase {phase}", t0)
+        for t in self.plan.bonds:
+            start, other, row = self._bonds[t.index]
+            table = self.model.tables[t.bound.spec.table]
+            env = dict(n=n, bond_start=start, bond_other=other, bond_row=row, **self.params,
+                       **state.arrays, **{f"t_{c}": table[c] for c in table})
+            getattr(k, f"bond{t.index}")(*(env[a] for a in getattr(k, f"ARGS_bond{t.index}")))
+            t0 = self._tick(t.bound.spec.name, t0)
+        if self.plan.bodies:
+            env = dict(n=n, **self.params, **state.arrays, **{f"f_{f}": a for f, a in state.arrays.items()})
+            k.bodies(*(env[a] for a in k.ARGS_bodies))
+            self._tick("bodies", t0)
+
+    def kernel_source(self) -> str:
+        with open(self.kernels.SOURCE_PATH) as fh:
+            return fh.read()
+
+
+def _bond_csr(table, n):
+    """Each bond listed under both of its particles: (start, other particle, table row)."""
+    a, b = table["a"], table["b"]
+    rows = np.arange(len(a))
+    owner = np.concatenate([a, b])
+    other = np.concatenate([b, a])
+    row = np.concatenate([rows, rows])
+    order = np.argsort(owner, kind="stable")
+    start = np.zeros(n + 1, np.int64)
+    np.add.at(start, owner + 1, 1)
+    return np.cumsum(start), other[order].astype(np.int64), row[order].astype(np.int64)

@@ -1,0 +1,115 @@
+"""Turn a validated scene into a Model (static) and an initial State.
+
+Nodes are built in declaration order (parents before children); each generator returns
+particles in the node's local frame, placed by the node's world transform (parent transforms
+compose). Random draws (jitter, velocity spread) come from one generator seeded by
+``scene.seed``, in node order, so a scene is reproducible.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .errors import Problem, SceneError
+from .registry import load
+from .state import BoundDynamic, Model, State
+
+
+def rotation(degrees) -> np.ndarray:
+    """Rotation matrix: about x, then y, then z (angles in degrees)."""
+    ax, ay, az = (math.radians(a) for a in degrees)
+    cx, sx, cy, sy, cz, sz = math.cos(ax), math.sin(ax), math.cos(ay), math.sin(ay), math.cos(az), math.sin(az)
+    rx = np.array([[1, 0, 0], [0, cx, -sx], [0, sx, cx]])
+    ry = np.array([[cy, 0, sy], [0, 1, 0], [-sy, 0, cy]])
+    rz = np.array([[cz, -sz, 0], [sz, cz, 0], [0, 0, 1]])
+    return rz @ ry @ rx
+
+
+def affine(transform) -> np.ndarray:
+    m = np.eye(4)
+    m[:3, :3] = rotation(transform["rotate"]) * transform["scale"]
+    m[:3, 3] = transform["translate"]
+    return m
+
+
+def bind_dynamics(config, registry) -> list:
+    """Import the kernel module of every declared dynamic (and only those)."""
+    bound = []
+    for name, params in config.dynamics.items():
+        spec = registry.get("dynamic", name)
+        module = load(spec.kernel)
+        constants = module.constants(params) if hasattr(module, "constants") else dict(params)
+        bound.append(BoundDynamic(spec, params, module, constants))
+    return bound
+
+
+def build(config, registry):
+    """Model and State for ``config``; geometry problems raise :class:`SceneError`."""
+    rng = np.random.default_rng(config.scene["seed"])
+    materials = list(config.materials)
+    dynamics = bind_dynamics(config, registry)
+    world = {}
+    chunks, topology, problems = [], {}, []
+    offset = 0
+    for node_index, node in enumerate(config.nodes):
+        local = affine(node.transform)
+        world[node.path] = (world[node.parent] @ local) if node.parent else local
+        gen = registry.get("generator", node.kind)
+        if not gen.makes_particles:
+            continue
+        mat = config.materials[node.material]
+        try:
+            made = load(gen.kernel)(node.params, mat, rng)
+        except ValueError as exc:
+            problems.append(Problem(config.file, *node.mark, node.path, "", str(exc)))
+            continue
+        pos = np.asarray(made["positions"], dtype=np.float64).reshape(-1, 3)
+        n = len(pos)
+        if n == 0:
+            problems.append(Problem(config.file, *node.mark, node.path, "", "the node makes no particles; check its size and spacing"))
+            continue
+        m = world[node.path]
+        pos = pos @ m[:3, :3].T + m[:3, 3]
+        radius = np.broadcast_to(np.asarray(made.get("radius", mat["radius"]), dtype=np.float64), (n,)).copy()
+        if "mass" in made:
+            mass = np.broadcast_to(np.asarray(made["mass"], dtype=np.float64), (n,)).copy()
+        elif mat["mass"] is not None:
+            mass = np.full(n, mat["mass"])
+        else:
+            mass = mat["density"] * 4.0 / 3.0 * math.pi * radius ** 3
+        vel = np.empty((n, 3))
+        vel[:] = node.velocity
+        if "velocities" in made:
+            vel += np.asarray(made["velocities"], dtype=np.float64) @ m[:3, :3].T
+        if node.velocity_sigma:
+            vel += rng.normal(0.0, node.velocity_sigma, size=(n, 3))
+        fixed = gen.fixed if node.fixed is None else node.fixed
+        for table, cparams in node.components.items():
+            dyn = next(d for d in dynamics if d.spec.table == table)
+            try:
+                built = dyn.module.build_table(pos, made.get("lattice"), radius, cparams)
+            except ValueError as exc:
+                problems.append(Problem(config.file, *node.mark, node.path, table, str(exc)))
+                continue
+            built["a"] = built["a"] + offset
+            built["b"] = built["b"] + offset
+            topology.setdefault(table, []).append(built)
+        chunks.append(dict(position=pos, velocity=vel, radius=radius, mass=mass,
+                           fixed=np.full(n, fixed), material=np.full(n, materials.index(node.material)),
+                           node=np.full(n, node_index)))
+        offset += n
+    if problems:
+        raise SceneError(problems)
+    fields = tuple(f for d in dynamics for f in d.spec.fields)
+    state = State(offset, fields)
+    for key in ("position", "velocity", "radius", "mass", "fixed", "material", "node"):
+        if chunks:
+            state.arrays[key][:] = np.concatenate([c[key] for c in chunks])
+    state.arrays["id"][:] = np.arange(offset)
+    state.inv_mass[:] = np.where(state.fixed, 0.0, 1.0 / state.mass)
+    state.velocity[state.fixed] = 0.0
+    tables = {name: {col: np.concatenate([p[col] for p in parts]) for col in parts[0]}
+              for name, parts in topology.items()}
+    model = Model(config, dynamics, tables, [n.path for n in config.nodes], materials, fields)
+    return model, state

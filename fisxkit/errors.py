@@ -1,0 +1,42 @@
+"""Error types. Each maps to a CLI exit code: bad input 2, simulation failure 1."""
+
+
+class FisxError(Exception):
+    exit_code = 1
+
+
+class PluginError(FisxError):
+    exit_code = 2
+
+
+class SceneError(FisxError):
+    """Every problem found in a scene, each a ``Problem``; raised once, after checking all."""
+
+    exit_code = 2
+
+    def __init__(self, problems):
+        self.problems = list(problems)
+        super().__init__("\n".join(str(p) for p in self.problems))
+
+
+class Problem:
+    """One scene problem: ``file:line:col: node path: key: message``."""
+
+    def __init__(self, file, line, col, where, key, message):
+        self.file, self.line, self.col = file, line, col
+        self.where, self.key, self.message = where, key, message
+
+    def __str__(self):
+        loc = f"{self.file}:{self.line}:{self.col}" if self.line else str(self.file)
+        parts = [loc]
+        if self.where:
+            parts.append(self.where)
+        if self.key:
+            parts.append(f"key '{self.key}'")
+        return ": ".join(parts) + f": {self.message}"
+
+
+class SimulationFailure(FisxError):
+    """The run became non-finite or unstable; the message names step, dynamic and particle ids."""
+
+    exit_code = 1

@@ -1,0 +1,512 @@
+"""Kernel fusion: one generated neighbour traversal per phase for a scene's composition.
+
+A pair dynamic's kernel module defines plain functions (testable in Python, jitted here):
+
+* ``pair(...)`` returns its contribution to particle A, one value per output (a 3-tuple for a
+  vector output), for the pair (A = i, B = j); ``reach(...)`` returns the distance beyond which
+  the pair does not interact.
+* ``bond(...)`` does the same for a row of a topology table; ``body(...)`` for one particle.
+
+Arguments are matched **by name**: geometry (``d``, ``ux uy uz`` the unit vector from j to i,
+``dx dy dz``, ``vn = (v_i - v_j)·u``, ``dvx dvy dvz``), particle fields with ``_i``/``_j``
+(``radius_i``) or bare for ``body``, table columns for ``bond``, and the kernel's constants
+(``constants(params)``, or the parameters themselves). An unknown name fails at load time.
+
+The generated module is written once to a file named by the hash of its source and of every
+plugin kernel module it uses (so editing a plugin invalidates it), and jitted with
+``cache=True``: a second run of the scene loads machine code from numba's cache.
+
+Traversal: when every output of a phase has a reaction rule (Newton's third law: ``opposite``;
+a symmetric sum: ``equal``), each pair is visited once (half stencil) and the partner's share
+goes to a per-chunk buffer, reduced after the loop: race-free and deterministic. Otherwise each
+particle visits all its neighbours and writes only its own accumulator.
+"""
+from __future__ import annotations
+
+import hashlib
+import importlib.util
+import inspect
+import os
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numba
+import numpy as np
+
+from .errors import PluginError
+
+GEOMETRY = ("d", "ux", "uy", "uz", "dx", "dy", "dz", "vn", "dvx", "dvy", "dvz")
+HALF_STENCIL = [(0, 0, 0), (1, 0, 0), (-1, 1, 0), (0, 1, 0), (1, 1, 0)] + [
+    (x, y, 1) for y in (-1, 0, 1) for x in (-1, 0, 1)]
+
+
+def cache_dir() -> Path:
+    root = os.environ.get("FISXKIT_CACHE_DIR")
+    if root:
+        return Path(root)
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return Path(base) / "fisxkit"
+
+
+@dataclass
+class Term:
+    """One dynamic inside a generated loop."""
+
+    index: int
+    bound: object  # BoundDynamic
+    args: list  # argument names of the kernel function
+    reach_args: list = field(default_factory=list)
+
+    @property
+    def name(self):
+        return self.bound.spec.name
+
+
+@dataclass
+class Plan:
+    """What the scene's dynamics need: pair phases, bond loops, one body loop."""
+
+    phases: dict  # phase number -> [Term]
+    bonds: list  # [Term]
+    bodies: list  # [Term]
+    fields: dict  # field name -> shape, for every state field
+    params: dict  # term index -> [(constant name, width)]
+
+    def outputs(self, terms):
+        """Output descriptors of ``terms`` in first-seen order, merged by name."""
+        seen = {}
+        for t in terms:
+            for o in t.bound.spec.outputs:
+                seen.setdefault(o.name, o)
+        return list(seen.values())
+
+    def half(self, phase) -> bool:
+        return all(o.reaction in ("opposite", "equal") for o in self.outputs(self.phases[phase]))
+
+
+def _flatten_constants(constants):
+    layout = []
+    for name, value in constants.items():
+        width = len(value) if isinstance(value, (tuple, list)) else 0
+        layout.append((name, width))
+    return layout
+
+
+def param_array(constants) -> np.ndarray:
+    vals = []
+    for value in constants.values():
+        vals.extend(value if isinstance(value, (tuple, list)) else [value])
+    return np.asarray(vals, dtype=np.float64) if vals else np.zeros(1)
+
+
+def plan(model, state) -> Plan:
+    fields = {name: arr.shape[1:] for name, arr in state.arrays.items()}
+    phases, bonds, bodies, params = {}, [], [], {}
+    for index, bound in enumerate(model.dynamics):
+        spec, module = bound.spec, bound.module
+        fn_name = {"pair": "pair", "bond": "bond", "body": "body"}[spec.form]
+        fn = getattr(module, fn_name, None)
+        if fn is None:
+            raise PluginError(f"dynamic {spec.name!r}: kernel module {spec.kernel} defines no {fn_name}() function")
+        args = list(inspect.signature(fn).parameters)
+        known = set(bound.constants)
+        table = model.tables.get(spec.table, {}) if spec.form == "bond" else {}
+        for a in args:
+            if spec.form == "body":
+                ok = a in known or a in fields
+            else:
+                ok = (a in known or a in GEOMETRY or a in table
+                      or (a[-2:] in ("_i", "_j") and a[:-2] in fields))
+            if not ok:
+                raise PluginError(f"dynamic {spec.name!r}: {fn_name}() needs {a!r}, which is no geometry "
+                                  f"quantity, particle field, table column or constant of the plugin")
+        term = Term(index, bound, args)
+        params[index] = _flatten_constants(bound.constants)
+        if spec.form == "pair":
+            term.reach_args = list(inspect.signature(module.reach).parameters)
+            phases.setdefault(spec.phase, []).append(term)
+        elif spec.form == "bond":
+            bonds.append(term)
+        else:
+            bodies.append(term)
+    return Plan(dict(sorted(phases.items())), bonds, bodies, fields, params)
+
+
+class _Writer:
+    def __init__(self):
+        self.lines = []
+
+    def __call__(self, depth, text=""):
+        self.lines.append("    " * depth + text if text else "")
+
+    def text(self):
+        return "\n".join(self.lines) + "\n"
+
+
+def _unpack_params(w, depth, plan, terms):
+    for t in terms:
+        pos = 0
+        for name, width in plan.params[t.index]:
+            if width:
+                w(depth, f"c{t.index}_{name} = ({', '.join(f'P{t.index}[{pos + k}]' for k in range(width))})")
+            else:
+                w(depth, f"c{t.index}_{name} = P{t.index}[{pos}]")
+            pos += width or 1
+
+
+def _components(shape):
+    return [""] if shape == () else [f"_{k}" for k in range(shape[0])]
+
+
+def _field_reads(plan, terms):
+    """Fields read with _i/_j suffix by the terms of a pair phase (besides position)."""
+    names = []
+    for t in terms:
+        for a in t.args + t.reach_args:
+            if a[-2:] in ("_i", "_j") and a[:-2] in plan.fields and a[:-2] not in names:
+                names.append(a[:-2])
+    return names
+
+
+def _geometry_needed(terms):
+    return {a for t in terms for a in t.args if a in GEOMETRY}
+
+
+def _arg_expr(t, a, side_vars):
+    if a in GEOMETRY:
+        return a
+    if a in side_vars:
+        return side_vars[a]
+    return f"c{t.index}_{a}"
+
+
+def _emit_pair_geometry(w, depth, need, jidx, fallback_cmp, vel="s_velocity"):
+    w(depth, "d = np.sqrt(d2)")
+    w(depth, "if d > 0.0:")
+    w(depth + 1, "inv_d = 1.0 / d")
+    w(depth + 1, "ux = dx * inv_d")
+    w(depth + 1, "uy = dy * inv_d")
+    w(depth + 1, "uz = dz * inv_d")
+    w(depth, "else:")
+    w(depth + 1, f"ux = 1.0 if {fallback_cmp} else -1.0")
+    w(depth + 1, "uy = 0.0")
+    w(depth + 1, "uz = 0.0")
+    if need & {"vn", "dvx", "dvy", "dvz"}:
+        w(depth, f"dvx = vix - {vel}[{jidx}, 0]")
+        w(depth, f"dvy = viy - {vel}[{jidx}, 1]")
+        w(depth, f"dvz = viz - {vel}[{jidx}, 2]")
+        w(depth, "vn = dvx * ux + dvy * uy + dvz * uz")
+
+
+def _emit_terms(w, depth, terms, outputs, side_vars, guard):
+    """Call every term; sum contributions per output into p_<out><comp>."""
+    for o in outputs:
+        for comp in _components(o.shape):
+            w(depth, f"p_{o.name}{comp} = 0.0")
+    for t in terms:
+        inner = depth
+        if guard:
+            rargs = ", ".join(_arg_expr(t, a, side_vars) for a in t.reach_args)
+            w(depth, f"if d < _reach{t.index}({rargs}):")
+            inner = depth + 1
+        args = ", ".join(_arg_expr(t, a, side_vars) for a in t.args)
+        targets = []
+        for o in t.bound.spec.outputs:
+            comps = [f"r{t.index}_{o.name}{c}" for c in _components(o.shape)]
+            targets.append(comps[0] if o.shape == () else "(" + ", ".join(comps) + ")")
+        lhs = targets[0] if len(targets) == 1 else "(" + ", ".join(targets) + ")"
+        if len(targets) == 1 and t.bound.spec.outputs[0].shape != ():
+            lhs = lhs[1:-1]
+        w(inner, f"{lhs} = _f{t.index}({args})")
+        for o in t.bound.spec.outputs:
+            for c in _components(o.shape):
+                w(inner, f"p_{o.name}{c} += r{t.index}_{o.name}{c}")
+
+
+def _side_vars(plan, names, idx, suffix, arr="s_"):
+    """Local variable assignments for particle fields of one side of a pair."""
+    lines, mapping = [], {}
+    for f in names:
+        shape = plan.fields[f]
+        var = f"{f}{suffix}"
+        if shape == ():
+            lines.append(f"{var} = {arr}{f}[{idx}]")
+        else:
+            lines.append(f"{var} = ({', '.join(f'{arr}{f}[{idx}, {k}]' for k in range(shape[0]))})")
+        mapping[var] = var
+    return lines, mapping
+
+
+def _phase_source(w, plan, phase):
+    terms = plan.phases[phase]
+    outputs = plan.outputs(terms)
+    half = plan.half(phase)
+    reads = _field_reads(plan, terms)
+    need = _geometry_needed(terms)
+    gathered = ["position", "id"] + (["velocity"] if need & {"vn", "dvx", "dvy", "dvz"} else []) + \
+        [f for f in reads if f not in ("position", "id", "velocity")]
+    sorted_args = [f"s_{f}" for f in gathered]
+    state_args = list(gathered)
+    out_args = [o.name for o in outputs]
+    buf_args = [f"buf_{o.name}" for o in outputs] if half else []
+    p_args = [f"P{t.index}" for t in terms]
+    sig = ["n", "nchunks", "order", "scell", "cell_start", "nx", "ny", "nz", "rc2"] + sorted_args + p_args + buf_args + out_args
+    w(0, f"ARGS_phase{phase} = {tuple(sig)!r}")
+    w(0, f"GATHER_phase{phase} = {tuple(state_args)!r}")
+    w(0, f"HALF_phase{phase} = {half!r}")
+    w(0)
+    w(0, "@njit(parallel=True, cache=True, fastmath=True)")
+    w(0, f"def gather_phase{phase}(order, {', '.join(state_args)}, {', '.join(sorted_args)}):")
+    w(1, "for s in prange(order.shape[0]):")
+    w(2, "o = order[s]")
+    for f in gathered:
+        shape = plan.fields[f]
+        if shape == ():
+            w(2, f"s_{f}[s] = {f}[o]")
+        else:
+            for k in range(shape[0]):
+                w(2, f"s_{f}[s, {k}] = {f}[o, {k}]")
+    w(0)
+    w(0)
+    w(0, "@njit(parallel=True, cache=True, fastmath=True)")
+    w(0, f"def phase{phase}({', '.join(sig)}):")
+    w(1, "nxy = nx * ny")
+    i_lines, i_vars = _side_vars(plan, [f for f in reads if f not in ("position", "velocity")], "i", "_i")
+    j_lines, j_vars = _side_vars(plan, [f for f in reads if f not in ("position", "velocity")], "j", "_j")
+    side = {**i_vars, **j_vars}
+    _unpack_params(w, 1, plan, terms)
+    if half:
+        w(1, "for k in prange(nchunks):")
+        w(2, "lo = k * n // nchunks")
+        w(2, "hi = (k + 1) * n // nchunks")
+        w(2, "for i in range(lo, hi):")
+        stencil, d = "_HALF", 2
+    else:
+        w(1, "for i in prange(n):")
+        stencil, d = "_FULL", 1
+    d += 1
+    w(d, "xi = s_position[i, 0]")
+    w(d, "yi = s_position[i, 1]")
+    w(d, "zi = s_position[i, 2]")
+    w(d, "id_i_ = s_id[i]")
+    if "velocity" in gathered:
+        w(d, "vix = s_velocity[i, 0]")
+        w(d, "viy = s_velocity[i, 1]")
+        w(d, "viz = s_velocity[i, 2]")
+    for line in i_lines:
+        w(d, line)
+    for o in outputs:
+        for comp in _components(o.shape):
+            w(d, f"a_{o.name}{comp} = 0.0")
+    w(d, "c = scell[i]")
+    w(d, "cz = c // nxy")
+    w(d, "cy = (c - cz * nxy) // nx")
+    w(d, "cx = c - cz * nxy - cy * nx")
+    w(d, f"for t in range({stencil}.shape[0]):")
+    w(d + 1, f"qx = cx + {stencil}[t, 0]")
+    w(d + 1, f"qy = cy + {stencil}[t, 1]")
+    w(d + 1, f"qz = cz + {stencil}[t, 2]")
+    w(d + 1, "if qx < 0 or qx >= nx or qy < 0 or qy >= ny or qz < 0 or qz >= nz:")
+    w(d + 2, "continue")
+    w(d + 1, "q = qx + nx * (qy + ny * qz)")
+    w(d + 1, "j0 = cell_start[q]")
+    if half:
+        w(d + 1, "if t == 0:")
+        w(d + 2, "j0 = i + 1")
+    w(d + 1, "for j in range(j0, cell_start[q + 1]):")
+    dd = d + 2
+    if not half:
+        w(dd, "if j == i:")
+        w(dd + 1, "continue")
+    w(dd, "dx = xi - s_position[j, 0]")
+    w(dd, "dy = yi - s_position[j, 1]")
+    w(dd, "dz = zi - s_position[j, 2]")
+    w(dd, "d2 = dx * dx + dy * dy + dz * dz")
+    w(dd, "if d2 >= rc2:")
+    w(dd + 1, "continue")
+    _emit_pair_geometry(w, dd, need, "j", "id_i_ < s_id[j]")
+    for line in j_lines:
+        w(dd, line)
+    _emit_terms(w, dd, terms, outputs, side, guard=True)
+    for o in outputs:
+        for comp in _components(o.shape):
+            w(dd, f"a_{o.name}{comp} += p_{o.name}{comp}")
+            if half:
+                sign = "-=" if o.reaction == "opposite" else "+="
+                idx = f"k, j" + (f", {comp[1:]}" if comp else "")
+                w(dd, f"buf_{o.name}[{idx}] {sign} p_{o.name}{comp}")
+    for o in outputs:
+        for comp in _components(o.shape):
+            if half:
+                idx = "k, i" + (f", {comp[1:]}" if comp else "")
+                w(d, f"buf_{o.name}[{idx}] += a_{o.name}{comp}")
+            else:
+                idx = "order[i]" + (f", {comp[1:]}" if comp else "")
+                w(d, f"{o.name}[{idx}] += a_{o.name}{comp}")
+    if half:
+        w(1, "for s in prange(n):")
+        w(2, "o = order[s]")
+        for o in outputs:
+            for comp in _components(o.shape):
+                sub = f", {comp[1:]}" if comp else ""
+                w(2, "acc = 0.0")
+                w(2, "for k in range(nchunks):")
+                w(3, f"acc += buf_{o.name}[k, s{sub}]")
+                w(3, f"buf_{o.name}[k, s{sub}] = 0.0")
+                w(2, f"{o.name}[o{sub}] += acc")
+    w(0)
+    w(0)
+
+
+def _bond_source(w, plan, t, tables):
+    spec = t.bound.spec
+    outputs = plan.outputs([t])
+    cols = [a for a in t.args if a in tables.get(spec.table, {})]
+    reads = [a[:-2] for a in t.args if a[-2:] in ("_i", "_j") and a[:-2] in plan.fields]
+    reads = list(dict.fromkeys(reads))
+    need = _geometry_needed([t])
+    fields = ["position", "id"] + (["velocity"] if need & {"vn", "dvx", "dvy", "dvz"} else []) + \
+        [f for f in reads if f not in ("position", "id", "velocity")]
+    sig = ["n", "bond_start", "bond_other", "bond_row"] + fields + [f"t_{c}" for c in cols] + [f"P{t.index}"] + [o.name for o in outputs]
+    w(0, f"ARGS_bond{t.index} = {tuple(sig)!r}")
+    w(0, f"COLUMNS_bond{t.index} = {tuple(cols)!r}")
+    w(0)
+    w(0, "@njit(parallel=True, cache=True, fastmath=True)")
+    w(0, f"def bond{t.index}({', '.join(sig)}):")
+    _unpack_params(w, 1, plan, [t])
+    w(1, "for i in prange(n):")
+    w(2, "xi = position[i, 0]")
+    w(2, "yi = position[i, 1]")
+    w(2, "zi = position[i, 2]")
+    if "velocity" in fields:
+        w(2, "vix = velocity[i, 0]")
+        w(2, "viy = velocity[i, 1]")
+        w(2, "viz = velocity[i, 2]")
+    others = [f for f in reads if f not in ("position", "velocity")]
+    i_lines, i_vars = _side_vars(plan, others, "i", "_i", arr="")
+    j_lines, j_vars = _side_vars(plan, others, "j", "_j", arr="")
+    for line in i_lines:
+        w(2, line)
+    for o in outputs:
+        for comp in _components(o.shape):
+            w(2, f"a_{o.name}{comp} = 0.0")
+    w(2, "for e in range(bond_start[i], bond_start[i + 1]):")
+    w(3, "j = bond_other[e]")
+    w(3, "row = bond_row[e]")
+    w(3, "dx = xi - position[j, 0]")
+    w(3, "dy = yi - position[j, 1]")
+    w(3, "dz = zi - position[j, 2]")
+    w(3, "d2 = dx * dx + dy * dy + dz * dz")
+    _emit_pair_geometry(w, 3, need, "j", "id[i] < id[j]", vel="velocity")
+    for c in cols:
+        w(3, f"{c} = t_{c}[row]")
+    for line in j_lines:
+        w(3, line)
+    side = {**i_vars, **j_vars, **{c: c for c in cols}}
+    _emit_terms(w, 3, [t], outputs, side | {c: c for c in cols}, guard=False)
+    for o in outputs:
+        for comp in _components(o.shape):
+            w(3, f"a_{o.name}{comp} += p_{o.name}{comp}")
+    for o in outputs:
+        for comp in _components(o.shape):
+            w(2, f"{o.name}[i{', ' + comp[1:] if comp else ''}] += a_{o.name}{comp}")
+    w(0)
+    w(0)
+
+
+def _body_source(w, plan, terms):
+    outputs = plan.outputs(terms)
+    reads = list(dict.fromkeys(a for t in terms for a in t.args if a in plan.fields))
+    sig = ["n"] + [f"f_{f}" for f in reads] + [f"P{t.index}" for t in terms] + [o.name for o in outputs]
+    w(0, f"ARGS_bodies = {tuple(sig)!r}")
+    w(0)
+    w(0, "@njit(parallel=True, cache=True, fastmath=True)")
+    w(0, f"def bodies({', '.join(sig)}):")
+    _unpack_params(w, 1, plan, terms)
+    w(1, "for i in prange(n):")
+    side = {}
+    for f in reads:
+        shape = plan.fields[f]
+        if shape == ():
+            w(2, f"{f} = f_{f}[i]")
+        else:
+            w(2, f"{f} = ({', '.join(f'f_{f}[i, {k}]' for k in range(shape[0]))})")
+        side[f] = f
+    for o in outputs:
+        for comp in _components(o.shape):
+            w(2, f"p_{o.name}{comp} = 0.0")
+    for t in terms:
+        args = ", ".join(a if a in side else f"c{t.index}_{a}" for a in t.args)
+        comps = [f"r{t.index}_{o.name}{c}" for o in t.bound.spec.outputs for c in _components(o.shape)]
+        w(2, f"{', '.join(comps)} = _f{t.index}({args})")
+        for o in t.bound.spec.outputs:
+            for c in _components(o.shape):
+                w(2, f"p_{o.name}{c} += r{t.index}_{o.name}{c}")
+    for o in outputs:
+        for comp in _components(o.shape):
+            w(2, f"{o.name}[i{', ' + comp[1:] if comp else ''}] += p_{o.name}{comp}")
+    w(0)
+    w(0)
+
+
+def generate(plan: Plan, tables) -> str:
+    """The source of the scene's fused kernel module."""
+    w = _Writer()
+    w(0, '"""Generated by fisxkit for one scene composition. Do not edit: regenerated on change."""')
+    w(0, "import numpy as np")
+    w(0, "from numba import njit, prange")
+    w(0)
+    terms = [t for ts in plan.phases.values() for t in ts] + plan.bonds + plan.bodies
+    for t in sorted(terms, key=lambda t: t.index):
+        module = t.bound.spec.kernel
+        fn = {"pair": "pair", "bond": "bond", "body": "body"}[t.bound.spec.form]
+        w(0, f"from {module} import {fn} as _py_f{t.index}")
+        w(0, f"_f{t.index} = njit(fastmath=True)(_py_f{t.index})")
+        if t.bound.spec.form == "pair":
+            w(0, f"from {module} import reach as _py_reach{t.index}")
+            w(0, f"_reach{t.index} = njit(fastmath=True)(_py_reach{t.index})")
+    w(0)
+    w(0, f"_HALF = np.array({HALF_STENCIL!r}, dtype=np.int64)")
+    full = [(x, y, z) for z in (-1, 0, 1) for y in (-1, 0, 1) for x in (-1, 0, 1)]
+    w(0, f"_FULL = np.array({full!r}, dtype=np.int64)")
+    w(0)
+    for phase in plan.phases:
+        _phase_source(w, plan, phase)
+    for t in plan.bonds:
+        _bond_source(w, plan, t, tables)
+    if plan.bodies:
+        _body_source(w, plan, plan.bodies)
+    return w.text()
+
+
+def _source_hash(source: str, plan: Plan) -> str:
+    h = hashlib.sha256(source.encode())
+    h.update(numba.__version__.encode())
+    modules = {t.bound.spec.kernel for ts in plan.phases.values() for t in ts} | \
+        {t.bound.spec.kernel for t in plan.bonds + plan.bodies}
+    for name in sorted(modules):
+        h.update(Path(inspect.getfile(sys.modules[name])).read_bytes())
+    return h.hexdigest()[:20]
+
+
+def compile_module(plan: Plan, tables):
+    """Write the generated source (once, atomically) and import it."""
+    source = generate(plan, tables)
+    digest = _source_hash(source, plan)
+    folder = cache_dir() / "kernels"
+    folder.mkdir(parents=True, exist_ok=True)
+    path = folder / f"fused_{digest}.py"
+    if not path.exists():
+        tmp = path.with_suffix(f".tmp{os.getpid()}")
+        tmp.write_text(source)
+        os.replace(tmp, path)
+    name = f"fisxkit_fused_{digest}"
+    if name in sys.modules:
+        return sys.modules[name]
+    spec = importlib.util.spec_from_file_location(name, path)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[name] = module
+    spec.loader.exec_module(module)
+    module.SOURCE_PATH = str(path)
+    return module

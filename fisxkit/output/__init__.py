@@ -1,0 +1,1 @@
+"""Run output: ParaView frames and series, diagnostics, checkpoints, run record."""

@@ -1,0 +1,187 @@
+"""A run with output: frames, series, diagnostics, checkpoints, run record, progress.
+
+Layout of the output folder::
+
+    frames/frame_00000.vtp ...   particles (and binders as lines) at each written frame
+    series.pvd                   ParaView time series of the frames
+    diagnostics.csv              one row per frame
+    checkpoint.npz               full state at the last checkpointed frame (atomic)
+    run.json                     scene hash, versions, plugins, totals, status
+    failure.npz, failure.vtp     only after a failure: the last good state
+"""
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+import platform
+import sys
+import time
+from importlib import metadata
+from pathlib import Path
+
+import numpy as np
+
+from .errors import SimulationFailure
+from .output.checkpoint import restore, write_checkpoint
+from .output.vtp import atomic_write_text, write_pvd, write_vtp
+
+
+def default_out(config) -> Path:
+    return Path(config.output["dir"] or Path("out") / config.scene["name"])
+
+
+def _version(dist):
+    try:
+        return metadata.version(dist)
+    except metadata.PackageNotFoundError:
+        return None
+
+
+class Runner:
+    def __init__(self, sim, out=None, progress=None):
+        self.sim = sim
+        self.out = Path(out) if out else default_out(sim.config)
+        self.progress = progress
+        self.frames_written = []
+        self.rows = []
+        self.start_frame = 0
+
+    # -- diagnostics ---------------------------------------------------------------
+    def columns(self):
+        pe = [f"pe_{d.spec.name}" for d in self.sim.model.dynamics if hasattr(d.module, "potential_energy")]
+        return (["frame", "time", "wall_s", "steps", "dt_min", "dt_max", "particles", "kinetic_energy"] + pe +
+                ["momentum_x", "momentum_y", "momentum_z", "max_speed"])
+
+    def row(self, wall):
+        sim, s = self.sim, self.sim.state
+        speed = np.linalg.norm(s.velocity, axis=1)
+        p = sim.momentum()
+        pe = list(sim.potential_energies().values())
+        lo, hi = sim.dt_range
+        return ([s.frame, s.time, wall, sim.steps_in_frame, lo if math.isfinite(lo) else 0.0, hi, s.n,
+                 sim.kinetic_energy()] + pe + list(p) + [float(speed.max()) if s.n else 0.0])
+
+    def _write_diagnostics(self):
+        buf = io.StringIO()
+        w = csv.writer(buf, lineterminator="\n")
+        w.writerow(self.columns())
+        for r in self.rows:
+            w.writerow([f"{v:.17g}" if isinstance(v, float) else v for v in r])
+        atomic_write_text(self.out / "diagnostics.csv", buf.getvalue())
+
+    # -- frames ----------------------------------------------------------------------
+    def _lines(self):
+        t = self.sim.model.tables.get("binders")
+        return None if t is None else np.stack([t["a"], t["b"]], axis=1)
+
+    def write_frame(self):
+        s = self.sim.state
+        cfg = self.sim.config.output
+        if cfg["vtp"] and s.frame % cfg["every"] == 0:
+            name = f"frames/frame_{s.frame:05d}.vtp"
+            write_vtp(self.out / name, s, self._lines())
+            self.frames_written = [(t, f) for t, f in self.frames_written if f != name] + [(s.time, name)]
+            write_pvd(self.out / "series.pvd", self.frames_written)
+
+    # -- run -------------------------------------------------------------------------
+    def prepare(self, resume=False):
+        (self.out / "frames").mkdir(parents=True, exist_ok=True)
+        if resume:
+            ckpt = self.out / "checkpoint.npz"
+            if not ckpt.exists():
+                raise FileNotFoundError(f"--resume: no checkpoint at {ckpt}")
+            meta = restore(self.sim, ckpt)
+            if meta["scene_hash"] != self.sim.config.text_hash:
+                print(f"warning: {self.sim.config.file} changed since the checkpoint was written", file=sys.stderr)
+            self._reload_history(meta["frame"])
+        else:
+            self.rows = [self.row(0.0)]
+            self.write_frame()
+            self._write_diagnostics()
+            write_checkpoint(self.out / "checkpoint.npz", self.sim)
+        self.start_frame = self.sim.state.frame
+
+    def _reload_history(self, frame):
+        path = self.out / "diagnostics.csv"
+        self.rows = []
+        if path.exists():
+            with open(path) as fh:
+                for rec in list(csv.reader(fh))[1:]:
+                    if int(rec[0]) <= frame:
+                        self.rows.append([int(rec[0]), *map(float, rec[1:3]), int(rec[3]), *map(float, rec[4:6]),
+                                          int(rec[6]), *map(float, rec[7:])])
+        for f in sorted((self.out / "frames").glob("frame_*.vtp")):
+            k = int(f.stem.split("_")[1])
+            if k <= frame:
+                self.frames_written.append((k * self.sim.config.time["frame_time"], f"frames/{f.name}"))
+
+    def run(self, frames):
+        sim = self.sim
+        cfg = sim.config.output
+        status, message = "completed", ""
+        t_start = time.perf_counter()
+        steps0 = sim.state.step
+        try:
+            while sim.state.frame < frames:
+                t0 = time.perf_counter()
+                sim.advance_frame()
+                self.rows.append(self.row(time.perf_counter() - t0))
+                self.write_frame()
+                self._write_diagnostics()
+                if sim.state.frame % cfg["checkpoint_every"] == 0 or sim.state.frame == frames:
+                    write_checkpoint(self.out / "checkpoint.npz", sim)
+                if self.progress:
+                    self.progress.update(sim, frames, time.perf_counter() - t_start, sim.state.step - steps0)
+        except SimulationFailure as exc:
+            status, message = "failed", str(exc)
+            write_checkpoint(self.out / "failure.npz", sim, {"failure": message})
+            write_vtp(self.out / "failure.vtp", sim.state, self._lines())
+            raise
+        except KeyboardInterrupt:
+            status, message = "interrupted", "interrupted by the user; resume with --resume"
+            raise
+        finally:
+            if self.progress:
+                self.progress.close()
+            self.record(status, message, time.perf_counter() - t_start, sim.state.step - steps0)
+        return self.summary()
+
+    def record(self, status, message, wall, steps):
+        sim = self.sim
+        deps = {d: _version(d) for d in ("numpy", "numba", "pyyaml", "pluggy", "vtk", "trimesh")}
+        plugins = [{"name": d.spec.name, "kind": "dynamic", "distribution": d.spec.dist,
+                    "version": _version(d.spec.dist) if d.spec.dist else None} for d in sim.model.dynamics]
+        plugins += [{"name": n, "kind": "controller", "distribution": sim.registry.get("controller", n).dist}
+                    for n, _ in sim.config.controllers]
+        pps = sim.state.n * steps / wall if wall > 0 else 0.0
+        record = {
+            "scene": sim.config.scene["name"], "scene_file": str(sim.config.file),
+            "scene_hash": sim.config.text_hash, "status": status, "message": message,
+            "fisxkit": _version("fisxkit"), "python": platform.python_version(), "platform": platform.platform(),
+            "dependencies": deps, "plugins": plugins, "backend": sim.config.backend["type"],
+            "threads": sim.backend.threads,
+            "totals": {"frames": sim.state.frame, "frames_this_run": sim.state.frame - self.start_frame,
+                       "steps": sim.state.step, "steps_this_run": steps, "time": sim.state.time,
+                       "particles": sim.state.n, "wall_seconds": wall, "particle_steps_per_second": pps},
+            "timings": dict(sim.backend.timings),
+        }
+        atomic_write_text(self.out / "run.json", json.dumps(record, indent=2) + "\n")
+
+    def summary(self) -> str:
+        sim = self.sim
+        s = sim.state
+        lines = [f"{sim.config.scene['name']}: {s.frame} frames, t = {s.time:.6g} s, {s.step} steps, "
+                 f"{s.n} particles -> {self.out}"]
+        free = ~s.fixed
+        if free.any():
+            lo, hi = s.position[free].min(axis=0), s.position[free].max(axis=0)
+            com = (s.mass[free, None] * s.position[free]).sum(axis=0) / s.mass[free].sum()
+            lines.append(f"  free particles: centre of mass ({com[0]:.4g}, {com[1]:.4g}, {com[2]:.4g}) m, "
+                         f"bounds z {lo[2]:.4g} .. {hi[2]:.4g} m, kinetic energy {sim.kinetic_energy():.4g} J")
+        if sim.backend.timings:
+            total = sum(sim.backend.timings.values())
+            parts = ", ".join(f"{k} {v / total:.0%}" for k, v in sim.backend.timings.items())
+            lines.append(f"  force time: {parts}")
+        return "\n".join(lines)

@@ -1,0 +1,289 @@
+"""The scene format: core sections as descriptors, plugin sections from the plugins' own.
+
+:func:`validate` checks a whole scene before anything runs and raises one
+:class:`~fisxkit.errors.SceneError` listing every problem (file, line, node path, key, what
+was expected, and "did you mean" for misspelt names).
+"""
+from __future__ import annotations
+
+import hashlib
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from ..errors import SceneError
+from ..spec import Param
+from .params import Checker, did_you_mean
+from .yamlmarks import load_marked
+
+SECTIONS = ("scene", "time", "integrator", "backend", "materials", "nodes", "dynamics",
+            "controllers", "output")
+
+SCENE = (
+    Param("name", "str", None, doc="scene name (default: the file's stem); names the output folder out/<name>"),
+    Param("description", "str", "", doc="what the scene shows"),
+    Param("seed", "int", 0, min=0, doc="seed of every random choice (jitter, emitters)"),
+)
+TIME = (
+    Param("frames", "int", 100, min=1, doc="number of frames to run"),
+    Param("frame_time", "float", 0.01, "s", "simulated time per frame; every frame ends exactly on it",
+          min=0, open_min=True),
+)
+INTEGRATOR = (
+    Param("method", "choice", "semi-implicit-euler", choices=("semi-implicit-euler",),
+          doc="time integrator: v += dt F/m, then x += dt v"),
+    Param("step", "choice", "fixed", choices=("fixed", "fisx"),
+          doc="step controller: fixed dt, or the paper's rule (reciprocal spread of velocities and forces)"),
+    Param("dt", "float", 1e-4, "s", "fixed: the step (rounded down so frames end exactly); fisx: the largest step",
+          min=0, open_min=True),
+    Param("scale", "float", 0.01, doc="fisx: factor applied to the paper's reciprocal", min=0, open_min=True),
+    Param("dt_min", "float", 1e-9, "s", "fisx: a step below this is a collapse and stops the run",
+          min=0, open_min=True),
+    Param("max_move", "float", 2.0, "radii", "stop the run if a particle moves more than this many of its "
+          "radii in one step (an exploding step)", min=0, open_min=True),
+)
+BACKEND = (
+    Param("type", "str", "single-scope", doc="backend plugin name"),
+    Param("threads", "int", 0, min=0, doc="numba threads; 0 uses every core"),
+)
+MATERIAL = (
+    Param("radius", "float", unit="m", doc="particle radius", min=0, open_min=True),
+    Param("mass", "float", None, "kg", "particle mass; default from density", min=0, open_min=True),
+    Param("density", "float", 1000.0, "kg/m^3", "mass = density * 4/3 pi radius^3 unless mass is given",
+          min=0, open_min=True),
+)
+NODE = (
+    Param("name", "str", doc="node name, unique among its siblings; paths look like /parent/child"),
+    Param("kind", "str", doc="geometry generator plugin that builds the node's particles"),
+    Param("material", "str", None, doc="material name (required if the generator makes particles)"),
+    Param("fixed", "bool", None, doc="fixed particles never move (default from the generator)"),
+    Param("velocity", "vec3", (0.0, 0.0, 0.0), "m/s", "initial velocity of the node's particles"),
+    Param("velocity_sigma", "float", 0.0, "m/s", "add a random velocity, Normal(0, sigma) per component", min=0),
+    Param("transform", "mapping", None, doc="translate, rotate (degrees about x, y, z), scale"),
+    Param("children", "list", None, doc="child nodes, placed in this node's frame"),
+)
+TRANSFORM = (
+    Param("translate", "vec3", (0.0, 0.0, 0.0), "m"),
+    Param("rotate", "vec3", (0.0, 0.0, 0.0), "deg", "rotations about x, then y, then z"),
+    Param("scale", "float", 1.0, min=0, open_min=True),
+)
+OUTPUT = (
+    Param("dir", "path", None, doc="output folder; default out/<scene name> (the CLI's --out wins)"),
+    Param("every", "int", 1, min=1, doc="write a .vtp frame every this many frames"),
+    Param("vtp", "bool", True, doc="write frames/frame_NNNNN.vtp and series.pvd"),
+    Param("checkpoint_every", "int", 1, min=1, doc="write checkpoint.npz every this many frames"),
+)
+CONTROLLER_KEYS = ("type",)
+
+
+@dataclass
+class NodeConfig:
+    path: str
+    kind: str
+    material: str | None
+    fixed: bool | None
+    velocity: tuple
+    velocity_sigma: float
+    transform: dict
+    params: dict
+    components: dict  # table name -> component parameters (e.g. binders)
+    parent: str | None = None
+    mark: tuple = (0, 0)  # line and column of the node in the scene file
+
+
+@dataclass
+class SceneConfig:
+    """A validated scene: every value checked and defaulted."""
+
+    file: str
+    text_hash: str
+    scene: dict
+    time: dict
+    integrator: dict
+    backend: dict
+    materials: dict
+    nodes: list
+    dynamics: dict  # name -> params, in declaration order
+    controllers: list  # (name, params)
+    output: dict
+    raw: dict = field(repr=False, default_factory=dict)
+
+
+def load(path, registry=None) -> SceneConfig:
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except OSError as exc:
+        from ..errors import Problem
+        raise SceneError([Problem(str(path), 0, 0, "", "", f"cannot read the scene file: {exc.strerror}")]) from None
+    return validate(text, str(path), registry)
+
+
+def validate(text: str, file: str = "<scene>", registry=None) -> SceneConfig:
+    from ..registry import registry as default_registry
+
+    reg = registry or default_registry()
+    marked = load_marked(text, file)
+    c = Checker(marked)
+    data = marked.data
+    if not isinstance(data, dict):
+        c.add((), "", "", "a scene file must be a mapping of sections: " + ", ".join(SECTIONS))
+        raise SceneError(c.problems)
+    c.unknown_keys(data, SECTIONS, (), "", what="section")
+
+    def section(name, params, extra=()):
+        value = c.mapping(data.get(name), (name,), name, "")
+        return c.params(value, params, (name,), name, extra) if value is not None else {}
+
+    scene = section("scene", SCENE)
+    time = section("time", TIME)
+    integrator = section("integrator", INTEGRATOR)
+    backend_raw = c.mapping(data.get("backend"), ("backend",), "backend", "") or {}
+    backend = c.params(backend_raw, BACKEND, ("backend",), "backend",
+                       extra=_backend_extra(reg, backend_raw.get("type", "single-scope")))
+    if backend.get("type") and reg.get("backend", backend["type"]) is None:
+        c.add(("backend", "type"), "backend", "type",
+              f"unknown backend {backend['type']!r}; installed: {', '.join(reg.names('backend'))}"
+              + did_you_mean(backend["type"], reg.names("backend")))
+    elif backend.get("type"):
+        spec = reg.get("backend", backend["type"])
+        backend.update(c.params({k: v for k, v in backend_raw.items() if k not in ("type", "threads")},
+                                spec.params, ("backend",), "backend"))
+    output = section("output", OUTPUT)
+    materials = _materials(c, data.get("materials"))
+    dynamics = _dynamics(c, data.get("dynamics"), reg)
+    nodes = _nodes(c, data.get("nodes"), reg, materials, dynamics)
+    controllers = _controllers(c, data.get("controllers"), reg)
+    if c.problems:
+        raise SceneError(c.problems)
+    scene["name"] = scene.get("name") or Path(file).stem
+    return SceneConfig(file, hashlib.sha256(text.encode()).hexdigest(), scene, time, integrator, backend,
+                       materials, nodes, dynamics, controllers, output, data)
+
+
+def _backend_extra(reg, name):
+    spec = reg.get("backend", name) if isinstance(name, str) else None
+    return tuple(p.name for p in spec.params) if spec else ()
+
+
+def _materials(c, value):
+    value = c.mapping(value, ("materials",), "materials", "")
+    out = {}
+    for name, body in (value or {}).items():
+        where = f"materials/{name}"
+        body = c.mapping(body, ("materials", name), where, "")
+        if body is not None:
+            out[name] = c.params(body, MATERIAL, ("materials", name), where)
+    return out
+
+
+def _dynamics(c, value, reg):
+    value = c.mapping(value, ("dynamics",), "dynamics", "")
+    out = {}
+    for name, body in (value or {}).items():
+        path = ("dynamics", name)
+        spec = reg.get("dynamic", name)
+        if spec is None:
+            c.add(path, "dynamics", name, f"unknown dynamic plugin {name!r}; installed: "
+                  f"{', '.join(reg.names('dynamic'))}" + did_you_mean(name, reg.names("dynamic")))
+            continue
+        body = c.mapping(body, path, f"dynamics/{name}", "")
+        if body is not None:
+            out[name] = c.params(body, spec.params, path, f"dynamics/{name}")
+    return out
+
+
+def _controllers(c, value, reg):
+    if value is None:
+        return []
+    if not isinstance(value, list):
+        c.add(("controllers",), "controllers", "", "expected a list of controllers, each with a 'type'")
+        return []
+    out = []
+    for i, body in enumerate(value):
+        path, where = ("controllers", i), f"controllers[{i}]"
+        body = c.mapping(body, path, where, "")
+        if body is None:
+            continue
+        name = body.get("type")
+        spec = reg.get("controller", name) if isinstance(name, str) else None
+        if spec is None:
+            c.add(path + ("type",), where, "type", f"unknown controller {name!r}; installed: "
+                  f"{', '.join(reg.names('controller'))}" + did_you_mean(name, reg.names("controller")))
+            continue
+        params = c.params({k: v for k, v in body.items() if k != "type"}, spec.params, path, f"{where} ({name})")
+        out.append((name, params))
+    return out
+
+
+def _nodes(c, value, reg, materials, dynamics):
+    out = []
+    if value is None:
+        return out
+    if not isinstance(value, list):
+        c.add(("nodes",), "nodes", "", "expected a list of nodes")
+        return out
+    components = {spec.table: spec for spec in (reg.get("dynamic", n) for n in reg.names("dynamic"))
+                  if spec.form == "bond" and spec.table}
+    _node_list(c, value, ("nodes",), "", reg, materials, dynamics, components, out)
+    return out
+
+
+def _node_list(c, items, path, parent, reg, materials, dynamics, components, out):
+    seen = set()
+    for i, body in enumerate(items):
+        npath = path + (i,)
+        body = c.mapping(body, npath, f"{parent}/[{i}]", "")
+        if body is None:
+            continue
+        name = body.get("name")
+        where = f"{parent}/{name}" if isinstance(name, str) else f"{parent}/[{i}]"
+        if isinstance(name, str):
+            if "/" in name:
+                c.add(npath + ("name",), where, "name", "a node name may not contain '/'")
+            if name in seen:
+                c.add(npath + ("name",), where, "name", f"two sibling nodes are named {name!r}")
+            seen.add(name)
+        kind = body.get("kind")
+        gen = reg.get("generator", kind) if isinstance(kind, str) else None
+        if isinstance(kind, str) and gen is None:
+            c.add(npath + ("kind",), where, "kind", f"unknown node kind {kind!r}; installed generators: "
+                  f"{', '.join(reg.names('generator'))}" + did_you_mean(kind, reg.names("generator")))
+        gen_params = gen.params if gen else ()
+        extra = tuple(p.name for p in gen_params) + tuple(components)
+        core_names = {p.name for p in NODE}
+        core = c.params({k: v for k, v in body.items() if k in core_names or k not in extra},
+                        NODE, npath, where, extra=extra if gen else tuple(body))
+        params = c.params({k: v for k, v in body.items() if k not in core_names and k in extra},
+                          gen_params, npath, where, extra=tuple(body)) if gen else {}
+        mat = core.get("material")
+        if mat is not None and mat not in materials:
+            c.add(npath + ("material",), where, "material", f"unknown material {mat!r}; declared: "
+                  f"{', '.join(materials) or 'none'}" + did_you_mean(mat, materials))
+        if gen is not None and gen.makes_particles and mat is None:
+            c.add(npath, where, "material", f"missing required material for a {kind!r} node")
+        transform = c.params(core.get("transform") or {}, TRANSFORM, npath + ("transform",), where)
+        comps = {}
+        for table, spec in components.items():
+            if table not in body:
+                continue
+            cpath = npath + (table,)
+            if spec.name not in dynamics:
+                c.add(cpath, where, table, f"the node declares {table} but the scene does not declare the "
+                      f"{spec.name!r} dynamic; add 'dynamics: {{{spec.name}: {{}}}}'")
+                continue
+            cbody = c.mapping(body[table], cpath, where, table)
+            if cbody is not None:
+                defaults = dynamics[spec.name]
+                cparams = tuple(_with_default(p, defaults) for p in spec.component)
+                comps[table] = c.params(cbody, cparams, cpath, f"{where} ({table})")
+        node = NodeConfig(where, kind, mat, core.get("fixed"), core.get("velocity"), core.get("velocity_sigma"),
+                          transform, params, comps, parent or None, c.marked.mark(npath))
+        out.append(node)
+        if core.get("children"):
+            _node_list(c, core["children"], npath + ("children",), where, reg, materials, dynamics, components, out)
+
+
+def _with_default(p: Param, defaults: dict) -> Param:
+    """A component parameter defaults to the dynamic's parameter of the same name."""
+    from dataclasses import replace
+    return replace(p, default=defaults[p.name]) if p.name in defaults else p

@@ -1,0 +1,133 @@
+"""Plugin descriptors: what a plugin says about itself without importing its kernel.
+
+A plugin's entry module returns these from the ``fisxkit_plugins`` hook. They are plain
+frozen dataclasses, cheap to build, so ``fisxkit plugins`` and scene validation never import
+or compile a kernel. The kernel module named by ``kernel`` is imported only when a scene
+declares the plugin.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+REQUIRED = object()  # sentinel default: the scene must give the parameter
+
+PARAM_TYPES = ("float", "int", "bool", "vec3", "choice", "str", "path", "list", "mapping")
+
+
+@dataclass(frozen=True)
+class Param:
+    """One scene parameter: validated from this descriptor, documented by ``fisxkit plugins``.
+
+    ``min``/``max`` bound numbers (inclusive unless ``open_min``); ``choices`` lists the
+    accepted strings of a ``choice``.
+    """
+
+    name: str
+    type: str
+    default: Any = REQUIRED
+    unit: str = ""
+    doc: str = ""
+    choices: tuple = ()
+    min: float | None = None
+    max: float | None = None
+    open_min: bool = False
+
+    def __post_init__(self):
+        if self.type not in PARAM_TYPES:
+            raise ValueError(f"parameter {self.name!r}: unknown type {self.type!r}")
+
+    @property
+    def required(self) -> bool:
+        return self.default is REQUIRED
+
+
+@dataclass(frozen=True)
+class FieldSpec:
+    """A per-particle state field a plugin needs allocated (``shape`` ``()`` or ``(3,)``)."""
+
+    name: str
+    shape: tuple = ()
+    default: float = 0.0
+    unit: str = ""
+    doc: str = ""
+
+
+@dataclass(frozen=True)
+class Output:
+    """An accumulator a dynamic adds to, and what its partner receives.
+
+    ``reaction``: ``"opposite"`` (partner gets the negative: Newton's third law, conserved
+    heat flow), ``"equal"`` (partner gets the same: a symmetric density sum), or ``None``
+    (no rule: the traversal must visit each pair from both sides).
+    """
+
+    name: str
+    shape: tuple = (3,)
+    reaction: str | None = "opposite"
+
+
+FORCE = Output("force", (3,), "opposite")
+
+
+@dataclass(frozen=True)
+class PluginSpec:
+    """Common descriptor fields. ``kind`` is one of dynamic, controller, generator, backend."""
+
+    name: str
+    kind: str
+    doc: str = ""
+    params: tuple = ()
+    reads: tuple = ()
+    writes: tuple = ()
+    fields: tuple = ()
+    kernel: str = ""  # import path of the module holding the implementation
+    dist: str = field(default="", compare=False)  # filled in by the registry
+
+    def param(self, name: str) -> Param:
+        for p in self.params:
+            if p.name == name:
+                return p
+        raise KeyError(name)
+
+
+@dataclass(frozen=True)
+class DynamicSpec(PluginSpec):
+    """A force (or heat, density) law.
+
+    ``form``: ``"pair"`` (neighbour traversal; kernel module defines ``pair`` and ``reach``),
+    ``"bond"`` (topology table; kernel defines ``bond``), ``"body"`` (per particle; kernel
+    defines ``body``). ``phase`` orders pair traversals: every pair dynamic of one phase runs
+    in one fused loop. ``outputs`` are the accumulators it adds to.
+    """
+
+    kind: str = "dynamic"
+    form: str = "pair"
+    phase: int = 0
+    outputs: tuple = (FORCE,)
+    table: str = ""  # topology table a bond dynamic iterates (e.g. "binders")
+    component: tuple = ()  # node-level parameters (under the key ``table``) that build the table
+
+
+@dataclass(frozen=True)
+class ControllerSpec(PluginSpec):
+    """Runs at ``at`` points of the step; ``kernel`` is ``module:Class``."""
+
+    kind: str = "controller"
+    at: tuple = ("end-of-step",)
+
+
+@dataclass(frozen=True)
+class GeneratorSpec(PluginSpec):
+    """Builds a scene node's particles (and topology); ``kernel`` is ``module:function``."""
+
+    kind: str = "generator"
+    makes_particles: bool = True
+    fixed: bool = False  # whether its particles are fixed unless the node says otherwise
+
+
+@dataclass(frozen=True)
+class BackendSpec(PluginSpec):
+    """Where and in what order kernels run; ``kernel`` is ``module:Class``."""
+
+    kind: str = "backend"

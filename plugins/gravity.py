@@ -1,0 +1,12 @@
+"""A uniform gravitational field."""
+from fisxkit import hookimpl
+from fisxkit.spec import DynamicSpec, Param
+
+
+@hookimpl
+def fisxkit_plugins():
+    return [DynamicSpec(
+        name="gravity", form="body", kernel="fisxkit_plugins.kernels.gravity",
+        doc="F = m g on every free particle.",
+        params=(Param("g", "vec3", (0.0, 0.0, -9.81), "m/s^2", "gravitational acceleration"),),
+        reads=("mass",), writes=("force",))]

@@ -1,0 +1,1 @@
+"""Implementations of the built-in plugins, imported only when a scene declares them."""

@@ -1,0 +1,97 @@
+"""Damped spring: F_A = -(k s + c ṡ) u, s = d - R, ṡ = (v_A - v_B)·u (analytic, not the paper's
+finite difference). Tables: columns a, b (particle indices), rest, stiffness, damping."""
+import numpy as np
+
+
+def bond(d, ux, uy, uz, vn, rest, stiffness, damping):
+    f = -(stiffness * (d - rest) + damping * vn)
+    return f * ux, f * uy, f * uz
+
+
+def potential_energy(state, constants, tables):
+    t = tables.get("binders")
+    if t is None or len(t["a"]) == 0:
+        return 0.0
+    d = np.linalg.norm(state.position[t["a"]] - state.position[t["b"]], axis=1)
+    return float(0.5 * (t["stiffness"] * (d - t["rest"]) ** 2).sum())
+
+
+_LATTICE_OFFSETS = [(1, 0, 0), (0, 1, 0), (0, 0, 1)]
+_DIAGONAL_OFFSETS = [(1, 1, 0), (1, -1, 0), (1, 0, 1), (1, 0, -1), (0, 1, 1), (0, 1, -1),
+                     (1, 1, 1), (1, 1, -1), (1, -1, 1), (1, -1, -1)]
+
+
+def build_table(positions, lattice, radius, params):
+    """Binders of one node (indices local to the node)."""
+    n = len(positions)
+    mode = params["connect"]
+    if mode == "pairs":
+        if params["pairs"] is None:
+            raise ValueError("connect: pairs needs a 'pairs' list [[a, b], ...]")
+        try:
+            ab = np.asarray(params["pairs"], dtype=np.int64).reshape(-1, 2)
+        except (TypeError, ValueError):
+            raise ValueError("pairs must be a list of [a, b] integer index pairs") from None
+        bad = np.unique(ab[(ab < 0) | (ab >= n)])
+        if len(bad):
+            raise ValueError(f"pairs name particle {', '.join(map(str, bad[:5]))}, but the node has "
+                             f"particles 0 to {n - 1} only")
+        if np.any(ab[:, 0] == ab[:, 1]):
+            raise ValueError("pairs may not bind a particle to itself")
+        a, b = ab[:, 0], ab[:, 1]
+    elif mode == "lattice":
+        if lattice is None:
+            raise ValueError("connect: lattice needs a node on a cubic lattice (packing: cubic); use connect: within")
+        a, b = _lattice_pairs(lattice, params["diagonals"])
+    else:
+        distance = params["distance"] or 1.5 * 2.0 * float(np.mean(radius))
+        a, b = pairs_within(positions, distance)
+    if len(a) == 0:
+        raise ValueError("the binders connect no particles; increase distance")
+    rest = (np.full(len(a), params["rest"]) if params["rest"] is not None
+            else np.linalg.norm(positions[a] - positions[b], axis=1))
+    return {"a": a.astype(np.int64), "b": b.astype(np.int64), "rest": rest,
+            "stiffness": np.full(len(a), params["stiffness"]), "damping": np.full(len(a), params["damping"])}
+
+
+def _lattice_pairs(lattice, diagonals):
+    lattice = np.asarray(lattice, dtype=np.int64)
+    lo = lattice.min(axis=0)
+    dims = lattice.max(axis=0) - lo + 3
+    key = lambda c: ((c[:, 2] - lo[2] + 1) * dims[1] + (c[:, 1] - lo[1] + 1)) * dims[0] + (c[:, 0] - lo[0] + 1)
+    keys = key(lattice)
+    order = np.argsort(keys)
+    sorted_keys = keys[order]
+    a_all, b_all = [], []
+    for off in _LATTICE_OFFSETS + (_DIAGONAL_OFFSETS if diagonals else []):
+        k2 = key(lattice + np.asarray(off))
+        pos = np.searchsorted(sorted_keys, k2)
+        pos = np.minimum(pos, len(sorted_keys) - 1)
+        hit = sorted_keys[pos] == k2
+        a_all.append(np.nonzero(hit)[0])
+        b_all.append(order[pos[hit]])
+    return np.concatenate(a_all), np.concatenate(b_all)
+
+
+def pairs_within(positions, distance):
+    """All pairs (a < b) closer than ``distance``: a grid hash, each pair once."""
+    cell = np.floor((positions - positions.min(axis=0)) / distance).astype(np.int64)
+    dims = cell.max(axis=0) + 3
+    key = lambda c: ((c[:, 2] + 1) * dims[1] + (c[:, 1] + 1)) * dims[0] + (c[:, 0] + 1)
+    keys = key(cell)
+    order = np.argsort(keys, kind="stable")
+    sorted_keys = keys[order]
+    a_all, b_all = [], []
+    offsets = [(i, j, k) for i in (-1, 0, 1) for j in (-1, 0, 1) for k in (-1, 0, 1)]
+    for off in offsets:
+        k2 = key(cell + np.asarray(off))
+        lo = np.searchsorted(sorted_keys, k2, "left")
+        hi = np.searchsorted(sorted_keys, k2, "right")
+        counts = hi - lo
+        a = np.repeat(np.arange(len(positions)), counts)
+        starts = np.repeat(lo - np.cumsum(counts) + counts, counts)
+        b = order[np.arange(len(a)) + starts]
+        keep = (a < b) & (np.sum((positions[a] - positions[b]) ** 2, axis=1) < distance * distance)
+        a_all.append(a[keep])
+        b_all.append(b[keep])
+    return np.concatenate(a_all), np.concatenate(b_all)

@@ -1,0 +1,31 @@
+"""Contact law: F_A = max(0, k δ^p - c v_n) u for δ = r_A + r_B - d > 0.
+
+u points from B to A, v_n = (v_A - v_B)·u (negative while approaching). The dashpot
+c = 2 ζ sqrt(k_eff μ), μ = 1/(1/m_A + 1/m_B) (a fixed particle has 1/m = 0), with ζ from the
+restitution e: ζ = -ln e / sqrt(π² + ln² e) (ζ = 1 for e = 0), exact for the linear law.
+"""
+import math
+
+
+def constants(params):
+    e = params["restitution"]
+    zeta = 1.0 if e <= 0.0 else -math.log(e) / math.sqrt(math.pi ** 2 + math.log(e) ** 2)
+    return {"stiffness": params["stiffness"], "zeta": zeta, "hertz": 1.0 if params["law"] == "hertz" else 0.0}
+
+
+def reach(radius_i, radius_j):
+    return radius_i + radius_j
+
+
+def pair(d, ux, uy, uz, vn, radius_i, radius_j, inv_mass_i, inv_mass_j, stiffness, zeta, hertz):
+    overlap = radius_i + radius_j - d
+    if overlap <= 0.0:
+        return 0.0, 0.0, 0.0
+    k = stiffness * math.sqrt(overlap) if hertz > 0.0 else stiffness
+    inv_mu = inv_mass_i + inv_mass_j
+    c = 2.0 * zeta * math.sqrt(k / inv_mu) if inv_mu > 0.0 else 0.0
+    fn = k * overlap - c * vn
+    if fn < 0.0:
+        fn = 0.0
+    return fn * ux, fn * uy, fn * uz
+
