@@ -38,7 +38,7 @@ def bind_dynamics(config, registry) -> list:
     bound = []
     for name, params in config.dynamics.items():
         spec = registry.get("dynamic", name)
-        module = load(spec.kernel)
+        module = load(spec.kernel, spec)
         constants = module.constants(params) if hasattr(module, "constants") else dict(params)
         bound.append(BoundDynamic(spec, params, module, constants))
     return bound

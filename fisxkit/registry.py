@@ -73,8 +73,12 @@ def registry() -> Registry:
     return discover()
 
 
-def load(path: str):
+def load(path: str, spec=None):
     """Import ``module`` or ``module:attribute``: the one place a plugin's code is imported."""
     module_name, _, attr = path.partition(":")
-    module = importlib.import_module(module_name)
-    return getattr(module, attr) if attr else module
+    try:
+        module = importlib.import_module(module_name)
+        return getattr(module, attr) if attr else module
+    except Exception as exc:
+        who = f"plugin {spec.name!r} of distribution {spec.dist!r}: " if spec is not None else ""
+        raise PluginError(f"{who}cannot load {path}: {type(exc).__name__}: {exc}") from exc

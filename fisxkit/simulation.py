@@ -63,14 +63,14 @@ class Simulation:
         self.config = config
         self.model, self.state = build(config, self.registry)
         bspec = self.registry.get("backend", config.backend["type"])
-        self.backend = load(bspec.kernel)(self.model, self.state, config.backend)
+        self.backend = load(bspec.kernel, bspec)(self.model, self.state, config.backend)
         self.stepper = make_step_controller(config.integrator, config.time["frame_time"])
         self.controllers = {p: [] for p in POINTS}
         problems = []
         for index, (name, params) in enumerate(config.controllers):
             spec = self.registry.get("controller", name)
             try:
-                ctl = load(spec.kernel)(params)
+                ctl = load(spec.kernel, spec)(params)
             except ValueError as exc:
                 line, col = _controller_mark(config, index)
                 problems.append(Problem(config.file, line, col, f"controllers[{index}] ({name})", "", str(exc)))

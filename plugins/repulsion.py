@@ -8,7 +8,7 @@ def fisxkit_plugins():
     return [DynamicSpec(
         name="repulsion", form="pair", phase=1, kernel="fisxkit_plugins.kernels.repulsion",
         doc="Penalty on the overlap r_A + r_B - d (linear or Hertzian) plus a normal dashpot set by a "
-            "restitution coefficient; the normal force never pulls.",
+            "restitution coefficient (exact for the linear law).",
         params=(
             Param("stiffness", "float", 1.0e4, "N/m (linear), N/m^1.5 (hertz)", "penalty stiffness k",
                   min=0, open_min=True),

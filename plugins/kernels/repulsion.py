@@ -1,8 +1,11 @@
-"""Contact law: F_A = max(0, k δ^p - c v_n) u for δ = r_A + r_B - d > 0.
+"""Contact law: F_A = (k_eff δ - c v_n) u for δ = r_A + r_B - d > 0 (a spring-dashpot).
 
-u points from B to A, v_n = (v_A - v_B)·u (negative while approaching). The dashpot
-c = 2 ζ sqrt(k_eff μ), μ = 1/(1/m_A + 1/m_B) (a fixed particle has 1/m = 0), with ζ from the
-restitution e: ζ = -ln e / sqrt(π² + ln² e) (ζ = 1 for e = 0), exact for the linear law.
+u points from B to A, v_n = (v_A - v_B)·u (negative while approaching); k_eff = k (linear) or
+k sqrt(δ) (hertz). The dashpot c = 2 ζ sqrt(k_eff μ), μ = 1/(1/m_A + 1/m_B) (a fixed particle
+has 1/m = 0), with ζ from the restitution e: ζ = -ln e / sqrt(π² + ln² e), ζ = 1 (critical) for
+e = 0. For the linear law this is exact: a contact that ends when δ returns to 0 leaves with
+e times its approach speed. The force is not clipped at zero: clipping would make e = 0
+unreachable (the pair leaves as soon as the dashpot outweighs the spring).
 """
 import math
 
@@ -25,7 +28,5 @@ def pair(d, ux, uy, uz, vn, radius_i, radius_j, inv_mass_i, inv_mass_j, stiffnes
     inv_mu = inv_mass_i + inv_mass_j
     c = 2.0 * zeta * math.sqrt(k / inv_mu) if inv_mu > 0.0 else 0.0
     fn = k * overlap - c * vn
-    if fn < 0.0:
-        fn = 0.0
     return fn * ux, fn * uy, fn * uz
 

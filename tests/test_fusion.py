@@ -1,0 +1,150 @@
+"""The fused, generated kernels against a naive O(N²) NumPy evaluation of each dynamic."""
+import re
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from conftest import scene
+
+CLOUD = """
+    scene: {name: cloud, seed: 7}
+    integrator: {step: fixed, dt: 1.0e-4}
+    materials:
+      a: {radius: 0.05, mass: 0.2}
+      b: {radius: 0.08, mass: 0.7}
+    nodes:
+      - name: small
+        kind: block
+        material: a
+        size: [0.6, 0.6, 0.6]
+        spacing: 0.085
+        jitter: 0.03
+        velocity_sigma: 0.5
+        binders: {connect: within, distance: 0.1, stiffness: 50.0, damping: 0.2}
+      - name: large
+        kind: block
+        material: b
+        shape: sphere
+        size: [0.5, 0.5, 0.5]
+        spacing: 0.13
+        jitter: 0.03
+        velocity_sigma: 0.5
+        transform: {translate: [0.2, 0.1, 0.0]}
+      - name: floor
+        kind: bed
+        material: b
+        size: [0.8, 0.8, 0.0]
+        transform: {translate: [0, 0, -0.3]}
+    dynamics:
+      repulsion: {stiffness: 2000.0, restitution: 0.4}
+      pair-damping: {damping: 0.3, range: 0.15}
+      binders: {}
+      gravity: {g: [0.5, -1.0, -9.81]}
+"""
+
+
+@np.errstate(invalid="ignore")  # the diagonal (d = inf) is masked out
+def naive_forces(s, model):
+    """Every dynamic evaluated alone, directly from its formula, over all pairs."""
+    p, v, r, im, m = s.position, s.velocity, s.radius, s.inv_mass, s.mass
+    dx = p[:, None, :] - p[None, :, :]
+    d = np.linalg.norm(dx, axis=2)
+    np.fill_diagonal(d, np.inf)
+    u = dx / d[:, :, None]
+    vn = np.einsum("ijk,ijk->ij", v[:, None, :] - v[None, :, :], u)
+    out = {}
+    rep = model.dynamic("repulsion").params
+    e = rep["restitution"]
+    zeta = -np.log(e) / np.sqrt(np.pi ** 2 + np.log(e) ** 2)
+    overlap = r[:, None] + r[None, :] - d
+    inv_mu = im[:, None] + im[None, :]
+    c = np.where(inv_mu > 0, 2 * zeta * np.sqrt(rep["stiffness"] / np.where(inv_mu > 0, inv_mu, 1)), 0)
+    fn = np.where(overlap > 0, rep["stiffness"] * overlap - c * vn, 0.0)
+    out["repulsion"] = (fn[:, :, None] * u).sum(axis=1)
+    pd = model.dynamic("pair-damping").params
+    fd = np.where(d < pd["range"], -pd["damping"] * vn * (1 - d / pd["range"]), 0.0)
+    out["pair-damping"] = (fd[:, :, None] * u).sum(axis=1)
+    t = model.tables["binders"]
+    fb = np.zeros_like(p)
+    for a, b, rest, k, cb in zip(t["a"], t["b"], t["rest"], t["stiffness"], t["damping"]):
+        x = p[a] - p[b]
+        dist = np.linalg.norm(x)
+        w = x / dist
+        f = -(k * (dist - rest) + cb * np.dot(v[a] - v[b], w)) * w
+        fb[a] += f
+        fb[b] -= f
+    out["binders"] = fb
+    out["gravity"] = m[:, None] * np.asarray(model.dynamic("gravity").params["g"])
+    return out
+
+
+@pytest.fixture(scope="module")
+def cloud():
+    sim = scene(CLOUD)
+    for _ in range(3):  # leave the lattice: every pair term active
+        sim.step()
+    return sim
+
+
+def test_fused_equals_naive_sum(cloud):
+    s = cloud.state
+    expected = naive_forces(s, cloud.model)
+    cloud.backend.forces(s)
+    total = sum(expected.values())
+    scale = np.abs(total).max()
+    assert np.abs(s.force - total).max() <= 1e-12 * scale
+    # every dynamic matters in this cloud, so a missing term would show
+    for name, f in expected.items():
+        assert np.abs(f).max() > 1e-6 * scale, name
+
+
+def test_each_dynamic_alone_equals_naive(cloud):
+    from fisxkit.diagnose import forces_by_dynamic
+    expected = naive_forces(cloud.state, cloud.model)
+    for name, force in forces_by_dynamic(cloud).items():
+        assert np.abs(force - expected[name]).max() <= 1e-12 * np.abs(expected[name]).max(), name
+
+
+def test_full_traversal_equals_half(cloud):
+    """A phase with an output that has no reaction rule takes the full (i-centric) path."""
+    from fisxkit.backends.single_scope import SingleScope
+    model = cloud.model
+    changed = []
+    for d in model.dynamics:
+        if d.spec.form == "pair":
+            outputs = tuple(replace(o, reaction=None) for o in d.spec.outputs)
+            d = replace(d, spec=replace(d.spec, outputs=outputs))
+        changed.append(d)
+    full_model = replace(model, dynamics=changed)
+    state = cloud.state.copy()
+    backend = SingleScope(full_model, state, {"threads": 0})
+    assert "HALF_phase1 = False" in backend.kernel_source()
+    backend.forces(state)
+    cloud.backend.forces(cloud.state)
+    assert np.abs(state.force - cloud.state.force).max() <= 1e-12 * np.abs(cloud.state.force).max()
+
+
+def test_one_neighbour_loop_per_phase(cloud):
+    src = cloud.kernel_source()
+    phases = re.split(r"\ndef ", src)
+    phase_fns = [p for p in phases if re.match(r"phase\d+\(", p)]
+    assert len(phase_fns) == 1  # repulsion and pair-damping share phase 1
+    body = phase_fns[0].split("\n\n\n")[0]
+    assert body.count("for j in range(") == 1
+    assert "_f0(" in body and "_f1(" in body  # both pair dynamics inside that one loop
+
+
+def test_momentum_conserved_without_external_field():
+    """1,000 particles, repulsion + binders + pair damping, no gravity: 1,000 steps."""
+    free_floor = (CLOUD.replace("kind: bed", "kind: block").replace("[0.8, 0.8, 0.0]", "[0.8, 0.8, 0.13]")
+                  .replace("[0.6, 0.6, 0.6]", "[0.86, 0.86, 0.86]"))
+    sim = scene(free_floor.replace("gravity: {g: [0.5, -1.0, -9.81]}", ""))
+    assert sim.state.n >= 1000, sim.state.n
+    s = sim.state
+    p0 = sim.momentum()
+    scale = np.sum(s.mass[:, None] * np.abs(s.velocity))
+    for _ in range(1000):
+        sim.step()
+    assert np.abs(sim.momentum() - p0).max() <= 1e-10 * scale
+    assert np.abs(p0).max() > 1e-3 * scale  # a non-trivial momentum was carried
