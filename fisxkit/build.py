@@ -11,7 +11,7 @@ import math
 
 import numpy as np
 
-from .errors import Problem, SceneError
+from .errors import ParamError, Problem, SceneError
 from .registry import load
 from .state import BoundDynamic, Model, State
 
@@ -44,15 +44,32 @@ def bind_dynamics(config, registry) -> list:
     return bound
 
 
-def build(config, registry):
-    """Model and State for ``config``; geometry problems raise :class:`SceneError`."""
-    rng = np.random.default_rng(config.scene["seed"])
+def make_particles(config, registry, rng, modules=None):
+    """Run every node's generator and topology builders (numpy only).
+
+    Returns ``(chunks, topology, problems)``: per particle-making node a dict of particle arrays,
+    per table the list of its parts (indices already global), and every geometry problem
+    (:class:`~fisxkit.errors.Problem`) found. Nodes that failed validation (``node.ok`` false)
+    are skipped. ``modules`` maps a table name to the kernel module that builds it (by default
+    imported from the declared dynamic's spec).
+    """
+    if modules is None:
+        modules = {}
+        for name in config.dynamics:
+            spec = registry.get("dynamic", name)
+            if spec is not None and spec.form == "bond" and spec.table:
+                modules[spec.table] = load(spec.kernel)
     materials = list(config.materials)
-    dynamics = bind_dynamics(config, registry)
     world = {}
     chunks, topology, problems = [], {}, []
     offset = 0
+
+    def problem(node, sub, where, key, message):
+        problems.append(Problem(config.file, *config.mark(node.source + sub, node.mark), where, key, message))
+
     for node_index, node in enumerate(config.nodes):
+        if not node.ok or (node.parent and node.parent not in world):
+            continue
         local = affine(node.transform)
         world[node.path] = (world[node.parent] @ local) if node.parent else local
         gen = registry.get("generator", node.kind)
@@ -61,13 +78,16 @@ def build(config, registry):
         mat = config.materials[node.material]
         try:
             made = load(gen.kernel)(node.params, mat, rng)
+        except ParamError as exc:
+            problem(node, (exc.key,), node.path, exc.key, str(exc))
+            continue
         except ValueError as exc:
-            problems.append(Problem(config.file, *node.mark, node.path, "", str(exc)))
+            problem(node, (), node.path, "", str(exc))
             continue
         pos = np.asarray(made["positions"], dtype=np.float64).reshape(-1, 3)
         n = len(pos)
         if n == 0:
-            problems.append(Problem(config.file, *node.mark, node.path, "", "the node makes no particles; check its size and spacing"))
+            problem(node, (), node.path, "", "the node makes no particles; check its size and spacing")
             continue
         m = world[node.path]
         pos = pos @ m[:3, :3].T + m[:3, 3]
@@ -86,11 +106,13 @@ def build(config, registry):
             vel += rng.normal(0.0, node.velocity_sigma, size=(n, 3))
         fixed = gen.fixed if node.fixed is None else node.fixed
         for table, cparams in node.components.items():
-            dyn = next(d for d in dynamics if d.spec.table == table)
             try:
-                built = dyn.module.build_table(pos, made.get("lattice"), radius, cparams)
+                built = modules[table].build_table(pos, made.get("lattice"), radius, cparams)
+            except ParamError as exc:
+                problem(node, (table, exc.key), f"{node.path} ({table})", exc.key, str(exc))
+                continue
             except ValueError as exc:
-                problems.append(Problem(config.file, *node.mark, node.path, table, str(exc)))
+                problem(node, (table,), node.path, table, str(exc))
                 continue
             built["a"] = built["a"] + offset
             built["b"] = built["b"] + offset
@@ -99,8 +121,19 @@ def build(config, registry):
                            fixed=np.full(n, fixed), material=np.full(n, materials.index(node.material)),
                            node=np.full(n, node_index)))
         offset += n
+    return chunks, topology, problems
+
+
+def build(config, registry):
+    """Model and State for ``config``; geometry problems raise :class:`SceneError`."""
+    rng = np.random.default_rng(config.scene["seed"])
+    materials = list(config.materials)
+    dynamics = bind_dynamics(config, registry)
+    modules = {d.spec.table: d.module for d in dynamics if d.spec.form == "bond" and d.spec.table}
+    chunks, topology, problems = make_particles(config, registry, rng, modules)
     if problems:
         raise SceneError(problems)
+    offset = sum(len(c["position"]) for c in chunks)
     fields = tuple(f for d in dynamics for f in d.spec.fields)
     state = State(offset, fields)
     for key in ("position", "velocity", "radius", "mass", "fixed", "material", "node"):

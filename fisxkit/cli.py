@@ -45,13 +45,24 @@ def _cmd_plugins(args):
               f"from {spec.dist}")
         if spec.doc:
             print(f"    {spec.doc}")
-        for p in tuple(spec.params) + tuple(getattr(spec, "component", ())):
-            default = "required" if p.default is REQUIRED else f"default {p.default!r}"
-            unit = f" [{p.unit}]" if p.unit else ""
-            print(f"    {p.name}: {p.type}{unit}, {default}" + (f" - {p.doc}" if p.doc else ""))
+        for p in spec.params:
+            print("    " + _describe_param(p, REQUIRED))
+        component = getattr(spec, "component", ())
+        if component:
+            own = {p.name for p in spec.params}
+            print(f"    on a node, under '{spec.table}:'" + (" (a parameter also named above defaults to the "
+                                                             "dynamic's value)" if own & {p.name for p in component} else "") + ":")
+            for p in component:
+                print("      " + _describe_param(p, REQUIRED))
         if spec.reads or spec.writes:
             print(f"    reads {', '.join(spec.reads) or '-'}; writes {', '.join(spec.writes) or '-'}")
     return 0
+
+
+def _describe_param(p, required) -> str:
+    default = "required" if p.default is required else f"default {p.default!r}"
+    unit = f" [{p.unit}]" if p.unit else ""
+    return f"{p.name}: {p.type}{unit}, {default}" + (f" - {p.doc}" if p.doc else "")
 
 
 def _cmd_kernel(args):
@@ -107,7 +118,7 @@ def main(argv=None) -> int:
         kind = "simulation failed" if exc.exit_code == 1 else "error"
         print(f"{kind}: {exc}", file=sys.stderr)
         return exc.exit_code
-    except (FileNotFoundError, ValueError) as exc:
+    except (OSError, ValueError) as exc:  # e.g. a missing checkpoint, an output folder that cannot be written
         print(f"error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

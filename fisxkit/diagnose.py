@@ -12,7 +12,7 @@ def forces_by_dynamic(sim) -> dict:
     """Force on every particle from each declared dynamic alone, for the current state."""
     out = {}
     for dyn in sim.model.dynamics:
-        if not any(o.name == "force" for o in dyn.spec.outputs):
+        if not any(o.name == "force" for o in dyn.spec.all_outputs()):
             continue
         model = replace(sim.model, dynamics=[dyn])
         state = sim.state.copy()

@@ -36,6 +36,15 @@ class Problem:
         return ": ".join(parts) + f": {self.message}"
 
 
+class ParamError(ValueError):
+    """A plugin's complaint about one of its parameters (``key``), raised by a generator or a
+    topology builder; the scene problem then points at that key's line."""
+
+    def __init__(self, key, message):
+        self.key = key
+        super().__init__(message)
+
+
 class SimulationFailure(FisxError):
     """The run became non-finite or unstable; the message names step, dynamic and particle ids."""
 

@@ -37,6 +37,7 @@ import numpy as np
 from .errors import PluginError
 
 GEOMETRY = ("d", "ux", "uy", "uz", "dx", "dy", "dz", "vn", "dvx", "dvy", "dvz")
+DV = {"vn", "dvx", "dvy", "dvz"}  # geometry that needs the velocities
 HALF_STENCIL = [(0, 0, 0), (1, 0, 0), (-1, 1, 0), (0, 1, 0), (1, 1, 0)] + [
     (x, y, 1) for y in (-1, 0, 1) for x in (-1, 0, 1)]
 
@@ -51,16 +52,19 @@ def cache_dir() -> Path:
 
 @dataclass
 class Term:
-    """One dynamic inside a generated loop."""
+    """One stage of one dynamic inside a generated loop. ``index`` is the dynamic's position
+    in the model (its constants arrive as ``P<index>``); ``key`` names its functions."""
 
     index: int
+    key: str
     bound: object  # BoundDynamic
+    stage: object  # spec.Stage
     args: list  # argument names of the kernel function
     reach_args: list = field(default_factory=list)
 
     @property
-    def name(self):
-        return self.bound.spec.name
+    def outputs(self):
+        return self.stage.outputs
 
 
 @dataclass
@@ -70,6 +74,7 @@ class Plan:
     phases: dict  # phase number -> [Term]
     bonds: list  # [Term]
     bodies: list  # [Term]
+    advances: list  # [Term]: per-particle updates after the step (temperature)
     fields: dict  # field name -> shape, for every state field
     params: dict  # term index -> [(constant name, width)]
 
@@ -77,7 +82,7 @@ class Plan:
         """Output descriptors of ``terms`` in first-seen order, merged by name."""
         seen = {}
         for t in terms:
-            for o in t.bound.spec.outputs:
+            for o in t.outputs:
                 seen.setdefault(o.name, o)
         return list(seen.values())
 
@@ -85,11 +90,15 @@ class Plan:
         return all(o.reaction in ("opposite", "equal") for o in self.outputs(self.phases[phase]))
 
 
-def _flatten_constants(constants):
+def _flatten_constants(spec, constants):
+    """(name, width) per constant: width 0 for a number, 3 for a vector."""
     layout = []
     for name, value in constants.items():
-        width = len(value) if isinstance(value, (tuple, list)) else 0
-        layout.append((name, width))
+        values = value if isinstance(value, (tuple, list)) else [value]
+        if not all(isinstance(v, (int, float)) and not isinstance(v, bool) or v is None for v in values) or None in values:
+            raise PluginError(f"dynamic {spec.name!r}: constant {name!r} = {value!r} is not a number; its "
+                              f"kernel module must define constants(params) that turns parameters into numbers")
+        layout.append((name, len(value) if isinstance(value, (tuple, list)) else 0))
     return layout
 
 
@@ -102,35 +111,59 @@ def param_array(constants) -> np.ndarray:
 
 def plan(model, state) -> Plan:
     fields = {name: arr.shape[1:] for name, arr in state.arrays.items()}
-    phases, bonds, bodies, params = {}, [], [], {}
+    phases, bonds, bodies, advances, params = {}, [], [], [], {}
     for index, bound in enumerate(model.dynamics):
         spec, module = bound.spec, bound.module
-        fn_name = {"pair": "pair", "bond": "bond", "body": "body"}[spec.form]
-        fn = getattr(module, fn_name, None)
-        if fn is None:
-            raise PluginError(f"dynamic {spec.name!r}: kernel module {spec.kernel} defines no {fn_name}() function")
-        args = list(inspect.signature(fn).parameters)
         known = set(bound.constants)
         table = model.tables.get(spec.table, {}) if spec.form == "bond" else {}
-        for a in args:
-            if spec.form == "body":
-                ok = a in known or a in fields
+        params[index] = _flatten_constants(spec, bound.constants)
+        for number, stage in enumerate(spec.all_stages()):
+            fn = getattr(module, stage.function, None)
+            if fn is None:
+                raise PluginError(f"dynamic {spec.name!r}: kernel module {spec.kernel} defines no "
+                                  f"{stage.function}() function")
+            args = list(inspect.signature(fn).parameters)
+            for a in args:
+                if spec.form == "body":
+                    ok = a in known or a in fields
+                else:
+                    ok = (a in known or a in GEOMETRY or a in table
+                          or (a[-2:] in ("_i", "_j") and a[:-2] in fields))
+                if not ok:
+                    raise PluginError(f"dynamic {spec.name!r}: {stage.function}() needs {a!r}, which is no "
+                                      f"geometry quantity, particle field, table column or constant of the plugin")
+            term = Term(index, f"{index}_{number}", bound, stage, args)
+            if spec.form == "pair":
+                reach = getattr(module, stage.reach, None)
+                if reach is None:
+                    raise PluginError(f"dynamic {spec.name!r}: kernel module {spec.kernel} defines no "
+                                      f"{stage.reach}() function")
+                term.reach_args = list(inspect.signature(reach).parameters)
+                for a in term.reach_args:
+                    if a not in known and not (a[-2:] in ("_i", "_j") and plan_scalar(fields, a[:-2])):
+                        raise PluginError(f"dynamic {spec.name!r}: {stage.reach}() needs {a!r}; a range may "
+                                          f"depend only on constants and scalar particle fields (radius_i)")
+                phases.setdefault(stage.phase, []).append(term)
+            elif spec.form == "bond":
+                bonds.append(term)
             else:
-                ok = (a in known or a in GEOMETRY or a in table
-                      or (a[-2:] in ("_i", "_j") and a[:-2] in fields))
-            if not ok:
-                raise PluginError(f"dynamic {spec.name!r}: {fn_name}() needs {a!r}, which is no geometry "
-                                  f"quantity, particle field, table column or constant of the plugin")
-        term = Term(index, bound, args)
-        params[index] = _flatten_constants(bound.constants)
-        if spec.form == "pair":
-            term.reach_args = list(inspect.signature(module.reach).parameters)
-            phases.setdefault(spec.phase, []).append(term)
-        elif spec.form == "bond":
-            bonds.append(term)
-        else:
-            bodies.append(term)
-    return Plan(dict(sorted(phases.items())), bonds, bodies, fields, params)
+                bodies.append(term)
+        if spec.advances:
+            fn = getattr(module, "advance", None)
+            if fn is None:
+                raise PluginError(f"dynamic {spec.name!r} advances {', '.join(spec.advances)} but its kernel "
+                                  f"module {spec.kernel} defines no advance() function")
+            args = list(inspect.signature(fn).parameters)
+            for a in args:
+                if a != "dt" and a not in known and a not in fields:
+                    raise PluginError(f"dynamic {spec.name!r}: advance() needs {a!r}, which is no particle "
+                                      f"field or constant of the plugin")
+            advances.append(Term(index, f"{index}_a", bound, None, args))
+    return Plan(dict(sorted(phases.items())), bonds, bodies, advances, fields, params)
+
+
+def plan_scalar(fields, name) -> bool:
+    return name in fields and fields[name] == ()
 
 
 class _Writer:
@@ -145,7 +178,7 @@ class _Writer:
 
 
 def _unpack_params(w, depth, plan, terms):
-    for t in terms:
+    for t in {t.index: t for t in terms}.values():
         pos = 0
         for name, width in plan.params[t.index]:
             if width:
@@ -192,7 +225,7 @@ def _emit_pair_geometry(w, depth, need, jidx, fallback_cmp, vel="s_velocity"):
     w(depth + 1, f"ux = 1.0 if {fallback_cmp} else -1.0")
     w(depth + 1, "uy = 0.0")
     w(depth + 1, "uz = 0.0")
-    if need & {"vn", "dvx", "dvy", "dvz"}:
+    if need & DV:
         w(depth, f"dvx = vix - {vel}[{jidx}, 0]")
         w(depth, f"dvy = viy - {vel}[{jidx}, 1]")
         w(depth, f"dvz = viz - {vel}[{jidx}, 2]")
@@ -208,20 +241,25 @@ def _emit_terms(w, depth, terms, outputs, side_vars, guard):
         inner = depth
         if guard:
             rargs = ", ".join(_arg_expr(t, a, side_vars) for a in t.reach_args)
-            w(depth, f"if d < _reach{t.index}({rargs}):")
+            w(depth, f"if d < _reach{t.key}({rargs}):")
             inner = depth + 1
-        args = ", ".join(_arg_expr(t, a, side_vars) for a in t.args)
-        targets = []
-        for o in t.bound.spec.outputs:
-            comps = [f"r{t.index}_{o.name}{c}" for c in _components(o.shape)]
-            targets.append(comps[0] if o.shape == () else "(" + ", ".join(comps) + ")")
-        lhs = targets[0] if len(targets) == 1 else "(" + ", ".join(targets) + ")"
-        if len(targets) == 1 and t.bound.spec.outputs[0].shape != ():
-            lhs = lhs[1:-1]
-        w(inner, f"{lhs} = _f{t.index}({args})")
-        for o in t.bound.spec.outputs:
-            for c in _components(o.shape):
-                w(inner, f"p_{o.name}{c} += r{t.index}_{o.name}{c}")
+        _emit_call(w, inner, t, ", ".join(_arg_expr(t, a, side_vars) for a in t.args))
+
+
+def _emit_call(w, depth, t, args):
+    """``result = kernel(args)``, unpacked per output (one value or 3-tuple each; a tuple of
+    them for several outputs), then added to the pair sums ``p_<output>``."""
+    targets = []
+    for o in t.outputs:
+        comps = [f"r{t.key}_{o.name}{c}" for c in _components(o.shape)]
+        targets.append(comps[0] if o.shape == () else "(" + ", ".join(comps) + ")")
+    lhs = targets[0] if len(targets) == 1 else "(" + ", ".join(targets) + ")"
+    if len(targets) == 1 and t.outputs[0].shape != ():
+        lhs = lhs[1:-1]
+    w(depth, f"{lhs} = _f{t.key}({args})")
+    for o in t.outputs:
+        for c in _components(o.shape):
+            w(depth, f"p_{o.name}{c} += r{t.key}_{o.name}{c}")
 
 
 def _side_vars(plan, names, idx, suffix, arr="s_"):
@@ -244,13 +282,13 @@ def _phase_source(w, plan, phase):
     half = plan.half(phase)
     reads = _field_reads(plan, terms)
     need = _geometry_needed(terms)
-    gathered = ["position", "id"] + (["velocity"] if need & {"vn", "dvx", "dvy", "dvz"} else []) + \
+    gathered = ["position", "id"] + (["velocity"] if need & DV or "velocity" in reads else []) + \
         [f for f in reads if f not in ("position", "id", "velocity")]
     sorted_args = [f"s_{f}" for f in gathered]
     state_args = list(gathered)
     out_args = [o.name for o in outputs]
     buf_args = [f"buf_{o.name}" for o in outputs] if half else []
-    p_args = [f"P{t.index}" for t in terms]
+    p_args = list(dict.fromkeys(f"P{t.index}" for t in terms))
     sig = ["n", "nchunks", "order", "scell", "cell_start", "nx", "ny", "nz", "rc2"] + sorted_args + p_args + buf_args + out_args
     w(0, f"ARGS_phase{phase} = {tuple(sig)!r}")
     w(0, f"GATHER_phase{phase} = {tuple(state_args)!r}")
@@ -272,8 +310,8 @@ def _phase_source(w, plan, phase):
     w(0, "@njit(parallel=True, cache=True, fastmath=True)")
     w(0, f"def phase{phase}({', '.join(sig)}):")
     w(1, "nxy = nx * ny")
-    i_lines, i_vars = _side_vars(plan, [f for f in reads if f not in ("position", "velocity")], "i", "_i")
-    j_lines, j_vars = _side_vars(plan, [f for f in reads if f not in ("position", "velocity")], "j", "_j")
+    i_lines, i_vars = _side_vars(plan, reads, "i", "_i")
+    j_lines, j_vars = _side_vars(plan, reads, "j", "_j")
     side = {**i_vars, **j_vars}
     _unpack_params(w, 1, plan, terms)
     if half:
@@ -366,14 +404,13 @@ def _bond_source(w, plan, t, tables):
     reads = [a[:-2] for a in t.args if a[-2:] in ("_i", "_j") and a[:-2] in plan.fields]
     reads = list(dict.fromkeys(reads))
     need = _geometry_needed([t])
-    fields = ["position", "id"] + (["velocity"] if need & {"vn", "dvx", "dvy", "dvz"} else []) + \
+    fields = ["position", "id"] + (["velocity"] if need & DV or "velocity" in reads else []) + \
         [f for f in reads if f not in ("position", "id", "velocity")]
     sig = ["n", "bond_start", "bond_other", "bond_row"] + fields + [f"t_{c}" for c in cols] + [f"P{t.index}"] + [o.name for o in outputs]
-    w(0, f"ARGS_bond{t.index} = {tuple(sig)!r}")
-    w(0, f"COLUMNS_bond{t.index} = {tuple(cols)!r}")
+    w(0, f"ARGS_bond{t.key} = {tuple(sig)!r}")
     w(0)
     w(0, "@njit(parallel=True, cache=True, fastmath=True)")
-    w(0, f"def bond{t.index}({', '.join(sig)}):")
+    w(0, f"def bond{t.key}({', '.join(sig)}):")
     _unpack_params(w, 1, plan, [t])
     w(1, "for i in prange(n):")
     w(2, "xi = position[i, 0]")
@@ -383,9 +420,8 @@ def _bond_source(w, plan, t, tables):
         w(2, "vix = velocity[i, 0]")
         w(2, "viy = velocity[i, 1]")
         w(2, "viz = velocity[i, 2]")
-    others = [f for f in reads if f not in ("position", "velocity")]
-    i_lines, i_vars = _side_vars(plan, others, "i", "_i", arr="")
-    j_lines, j_vars = _side_vars(plan, others, "j", "_j", arr="")
+    i_lines, i_vars = _side_vars(plan, reads, "i", "_i", arr="")
+    j_lines, j_vars = _side_vars(plan, reads, "j", "_j", arr="")
     for line in i_lines:
         w(2, line)
     for o in outputs:
@@ -404,7 +440,7 @@ def _bond_source(w, plan, t, tables):
     for line in j_lines:
         w(3, line)
     side = {**i_vars, **j_vars, **{c: c for c in cols}}
-    _emit_terms(w, 3, [t], outputs, side | {c: c for c in cols}, guard=False)
+    _emit_terms(w, 3, [t], outputs, side, guard=False)
     for o in outputs:
         for comp in _components(o.shape):
             w(3, f"a_{o.name}{comp} += p_{o.name}{comp}")
@@ -418,7 +454,8 @@ def _bond_source(w, plan, t, tables):
 def _body_source(w, plan, terms):
     outputs = plan.outputs(terms)
     reads = list(dict.fromkeys(a for t in terms for a in t.args if a in plan.fields))
-    sig = ["n"] + [f"f_{f}" for f in reads] + [f"P{t.index}" for t in terms] + [o.name for o in outputs]
+    sig = ["n"] + [f"f_{f}" for f in reads] + list(dict.fromkeys(f"P{t.index}" for t in terms)) + \
+        [o.name for o in outputs]
     w(0, f"ARGS_bodies = {tuple(sig)!r}")
     w(0)
     w(0, "@njit(parallel=True, cache=True, fastmath=True)")
@@ -437,15 +474,29 @@ def _body_source(w, plan, terms):
         for comp in _components(o.shape):
             w(2, f"p_{o.name}{comp} = 0.0")
     for t in terms:
-        args = ", ".join(a if a in side else f"c{t.index}_{a}" for a in t.args)
-        comps = [f"r{t.index}_{o.name}{c}" for o in t.bound.spec.outputs for c in _components(o.shape)]
-        w(2, f"{', '.join(comps)} = _f{t.index}({args})")
-        for o in t.bound.spec.outputs:
-            for c in _components(o.shape):
-                w(2, f"p_{o.name}{c} += r{t.index}_{o.name}{c}")
+        _emit_call(w, 2, t, ", ".join(a if a in side else f"c{t.index}_{a}" for a in t.args))
     for o in outputs:
         for comp in _components(o.shape):
             w(2, f"{o.name}[i{', ' + comp[1:] if comp else ''}] += p_{o.name}{comp}")
+    w(0)
+    w(0)
+
+
+def _advance_source(w, plan, t):
+    """Per particle: the dynamic's advance() returns the new values of the fields it advances."""
+    reads = [a for a in t.args if a in plan.fields]
+    targets = list(t.bound.spec.advances)
+    sig = ["n", "dt"] + [f"f_{f}" for f in dict.fromkeys(reads + targets)] + [f"P{t.index}"]
+    w(0, f"ARGS_advance{t.key} = {tuple(sig)!r}")
+    w(0)
+    w(0, "@njit(parallel=True, cache=True, fastmath=True)")
+    w(0, f"def advance{t.key}({', '.join(sig)}):")
+    _unpack_params(w, 1, plan, [t])
+    w(1, "for i in prange(n):")
+    args = ", ".join("dt" if a == "dt" else f"f_{a}[i]" if a in plan.fields else f"c{t.index}_{a}" for a in t.args)
+    w(2, f"{', '.join(f'r_{f}' for f in targets)} = _adv{t.key}({args})")
+    for f in targets:
+        w(2, f"f_{f}[i] = r_{f}")
     w(0)
     w(0)
 
@@ -458,14 +509,16 @@ def generate(plan: Plan, tables) -> str:
     w(0, "from numba import njit, prange")
     w(0)
     terms = [t for ts in plan.phases.values() for t in ts] + plan.bonds + plan.bodies
-    for t in sorted(terms, key=lambda t: t.index):
+    for t in plan.advances:
+        w(0, f"from {t.bound.spec.kernel} import advance as _py_adv{t.key}")
+        w(0, f"_adv{t.key} = njit(fastmath=True)(_py_adv{t.key})")
+    for t in sorted(terms, key=lambda t: t.key):
         module = t.bound.spec.kernel
-        fn = {"pair": "pair", "bond": "bond", "body": "body"}[t.bound.spec.form]
-        w(0, f"from {module} import {fn} as _py_f{t.index}")
-        w(0, f"_f{t.index} = njit(fastmath=True)(_py_f{t.index})")
+        w(0, f"from {module} import {t.stage.function} as _py_f{t.key}")
+        w(0, f"_f{t.key} = njit(fastmath=True)(_py_f{t.key})")
         if t.bound.spec.form == "pair":
-            w(0, f"from {module} import reach as _py_reach{t.index}")
-            w(0, f"_reach{t.index} = njit(fastmath=True)(_py_reach{t.index})")
+            w(0, f"from {module} import {t.stage.reach} as _py_reach{t.key}")
+            w(0, f"_reach{t.key} = njit(fastmath=True)(_py_reach{t.key})")
     w(0)
     w(0, f"_HALF = np.array({HALF_STENCIL!r}, dtype=np.int64)")
     full = [(x, y, z) for z in (-1, 0, 1) for y in (-1, 0, 1) for x in (-1, 0, 1)]
@@ -477,6 +530,8 @@ def generate(plan: Plan, tables) -> str:
         _bond_source(w, plan, t, tables)
     if plan.bodies:
         _body_source(w, plan, plan.bodies)
+    for t in plan.advances:
+        _advance_source(w, plan, t)
     return w.text()
 
 
@@ -484,7 +539,7 @@ def _source_hash(source: str, plan: Plan) -> str:
     h = hashlib.sha256(source.encode())
     h.update(numba.__version__.encode())
     modules = {t.bound.spec.kernel for ts in plan.phases.values() for t in ts} | \
-        {t.bound.spec.kernel for t in plan.bonds + plan.bodies}
+        {t.bound.spec.kernel for t in plan.bonds + plan.bodies + plan.advances}
     for name in sorted(modules):
         h.update(Path(inspect.getfile(sys.modules[name])).read_bytes())
     return h.hexdigest()[:20]

@@ -55,20 +55,20 @@ class Runner:
                 ["momentum_x", "momentum_y", "momentum_z", "max_speed"])
 
     def row(self, wall):
+        """This frame's diagnostics, formatted (floats round-trip exactly)."""
         sim, s = self.sim, self.sim.state
         speed = np.linalg.norm(s.velocity, axis=1)
-        p = sim.momentum()
-        pe = list(sim.potential_energies().values())
         lo, hi = sim.dt_range
-        return ([s.frame, s.time, wall, sim.steps_in_frame, lo if math.isfinite(lo) else 0.0, hi, s.n,
-                 sim.kinetic_energy()] + pe + list(p) + [float(speed.max()) if s.n else 0.0])
+        values = ([s.frame, s.time, wall, sim.steps_in_frame, lo if math.isfinite(lo) else 0.0, hi, s.n,
+                   sim.kinetic_energy()] + list(sim.potential_energies().values()) + list(sim.momentum()) +
+                  [float(speed.max()) if s.n else 0.0])
+        return [f"{float(v):.17g}" if isinstance(v, (float, np.floating)) else str(v) for v in values]
 
     def _write_diagnostics(self):
         buf = io.StringIO()
         w = csv.writer(buf, lineterminator="\n")
         w.writerow(self.columns())
-        for r in self.rows:
-            w.writerow([f"{v:.17g}" if isinstance(v, float) else v for v in r])
+        w.writerows(self.rows)
         atomic_write_text(self.out / "diagnostics.csv", buf.getvalue())
 
     # -- frames ----------------------------------------------------------------------
@@ -97,6 +97,8 @@ class Runner:
                 print(f"warning: {self.sim.config.file} changed since the checkpoint was written", file=sys.stderr)
             self._reload_history(meta["frame"])
         else:
+            for stale in [*(self.out / "frames").glob("frame_*.vtp"), self.out / "failure.npz", self.out / "failure.vtp"]:
+                stale.unlink(missing_ok=True)  # a fresh run replaces an earlier run's files
             self.rows = [self.row(0.0)]
             self.write_frame()
             self._write_diagnostics()
@@ -108,10 +110,7 @@ class Runner:
         self.rows = []
         if path.exists():
             with open(path) as fh:
-                for rec in list(csv.reader(fh))[1:]:
-                    if int(rec[0]) <= frame:
-                        self.rows.append([int(rec[0]), *map(float, rec[1:3]), int(rec[3]), *map(float, rec[4:6]),
-                                          int(rec[6]), *map(float, rec[7:])])
+                self.rows = [rec for rec in list(csv.reader(fh))[1:] if int(rec[0]) <= frame]
         for f in sorted((self.out / "frames").glob("frame_*.vtp")):
             k = int(f.stem.split("_")[1])
             if k <= frame:

@@ -10,7 +10,8 @@ Step order (every step)::
     5. stability check on the step about to be taken: non-finite values, or a particle that
        would move more than ``integrator.max_move`` of its radii, stop the run with
        :class:`~fisxkit.errors.SimulationFailure` while the state is still the last good one
-    6. integrate (semi-implicit Euler: v += dt F/m, x += dt v; fixed particles never move)
+    6. integrate (semi-implicit Euler: v += dt F/m, x += dt v; fixed particles never move),
+       then advance other fields from their rates (temperature += dt heat / capacity)
     7. controllers at "end-of-step"
     8. time += dt; at a frame's end, controllers at "end-of-frame", then outputs (runner)
 """
@@ -105,6 +106,7 @@ class Simulation:
         if bad or worst > self.max_move:
             self._fail(dt, bad)
         integrate.semi_implicit_euler(s.position, s.velocity, s.force, s.inv_mass, dt)
+        self.backend.advance(s, dt)
         self.ctx.dt = dt
         self._run_controllers("end-of-step")
         s.time += dt

@@ -71,6 +71,18 @@ FORCE = Output("force", (3,), "opposite")
 
 
 @dataclass(frozen=True)
+class Stage:
+    """One pass of a pair dynamic: in traversal ``phase``, kernel ``function`` (with range
+    function ``reach``) adds to ``outputs``. A dynamic with several stages (attraction: a
+    density pass, then a force pass) runs each in its phase's fused traversal."""
+
+    phase: int
+    function: str = "pair"
+    reach: str = "reach"
+    outputs: tuple = (FORCE,)
+
+
+@dataclass(frozen=True)
 class PluginSpec:
     """Common descriptor fields. ``kind`` is one of dynamic, controller, generator, backend."""
 
@@ -98,15 +110,30 @@ class DynamicSpec(PluginSpec):
     ``form``: ``"pair"`` (neighbour traversal; kernel module defines ``pair`` and ``reach``),
     ``"bond"`` (topology table; kernel defines ``bond``), ``"body"`` (per particle; kernel
     defines ``body``). ``phase`` orders pair traversals: every pair dynamic of one phase runs
-    in one fused loop. ``outputs`` are the accumulators it adds to.
+    in one fused loop. ``outputs`` are the accumulators it adds to. ``fields`` are allocated
+    only when a scene declares the dynamic; materials and nodes may set their values.
     """
 
     kind: str = "dynamic"
     form: str = "pair"
-    phase: int = 0
+    phase: int = 1
     outputs: tuple = (FORCE,)
+    stages: tuple = ()  # several pair passes; default one Stage(phase, "pair", "reach", outputs)
     table: str = ""  # topology table a bond dynamic iterates (e.g. "binders")
     component: tuple = ()  # node-level parameters (under the key ``table``) that build the table
+    advances: tuple = ()  # fields its kernel's advance() updates after each step (temperature)
+
+    def all_stages(self) -> tuple:
+        if self.form != "pair":
+            return (Stage(0, self.form, "", self.outputs),)
+        return self.stages or (Stage(self.phase, "pair", "reach", self.outputs),)
+
+    def all_outputs(self) -> tuple:
+        seen = {}
+        for stage in self.all_stages():
+            for o in stage.outputs:
+                seen.setdefault(o.name, o)
+        return tuple(seen.values())
 
 
 @dataclass(frozen=True)

@@ -132,7 +132,7 @@ def test_one_neighbour_loop_per_phase(cloud):
     assert len(phase_fns) == 1  # repulsion and pair-damping share phase 1
     body = phase_fns[0].split("\n\n\n")[0]
     assert body.count("for j in range(") == 1
-    assert "_f0(" in body and "_f1(" in body  # both pair dynamics inside that one loop
+    assert "_f0_0(" in body and "_f1_0(" in body  # both pair dynamics inside that one loop
 
 
 def test_momentum_conserved_without_external_field():

@@ -25,7 +25,7 @@ class SingleScope:
         self.kernels = fusion.compile_module(self.plan, model.tables)
         self.cells = CellList(state.n)
         self.timings: dict[str, float] = {}
-        self.accumulators = sorted({o.name for d in model.dynamics for o in d.spec.outputs} | {"force"})
+        self.accumulators = sorted({o.name for d in model.dynamics for o in d.spec.all_outputs()} | {"force"})
         self._sorted = {}
         self._buffers = {}
         for phase, terms in self.plan.phases.items():
@@ -36,21 +36,17 @@ class SingleScope:
                 for o in self.plan.outputs(terms):
                     shape = (self.nchunks, state.n) + tuple(o.shape)
                     self._buffers.setdefault(o.name, np.zeros(shape))
-        self._bonds = {t.index: _bond_csr(model.tables[t.bound.spec.table], state.n) for t in self.plan.bonds}
+        self._bonds = {t.key: _bond_csr(model.tables[t.bound.spec.table], state.n) for t in self.plan.bonds}
         self.update_params()
 
     def update_params(self):
         """Re-read every dynamic's constants (after a controller changed them)."""
         self.params = {f"P{i}": fusion.param_array(d.constants) for i, d in enumerate(self.model.dynamics)}
-        self._reach = []
-        for terms in self.plan.phases.values():
-            for t in terms:
-                self._reach.append(t)
 
     def reach(self, state) -> float:
         """Largest interaction distance of any pair dynamic for the current radii."""
         r = 0.0
-        for t in self._reach:
+        for t in (t for terms in self.plan.phases.values() for t in terms):
             args = {}
             for a in t.reach_args:
                 if a[-2:] in ("_i", "_j"):
@@ -91,16 +87,22 @@ class SingleScope:
                 getattr(k, f"phase{phase}")(*(env[a] for a in getattr(k, f"ARGS_phase{phase}")))
                 t0 = self._tick(f"phase {phase}", t0)
         for t in self.plan.bonds:
-            start, other, row = self._bonds[t.index]
+            start, other, row = self._bonds[t.key]
             table = self.model.tables[t.bound.spec.table]
             env = dict(n=n, bond_start=start, bond_other=other, bond_row=row, **self.params,
                        **state.arrays, **{f"t_{c}": table[c] for c in table})
-            getattr(k, f"bond{t.index}")(*(env[a] for a in getattr(k, f"ARGS_bond{t.index}")))
+            getattr(k, f"bond{t.key}")(*(env[a] for a in getattr(k, f"ARGS_bond{t.key}")))
             t0 = self._tick(t.bound.spec.name, t0)
         if self.plan.bodies:
             env = dict(n=n, **self.params, **state.arrays, **{f"f_{f}": a for f, a in state.arrays.items()})
             k.bodies(*(env[a] for a in k.ARGS_bodies))
             self._tick("bodies", t0)
+
+    def advance(self, state, dt):
+        """After the step: per-particle updates of advanced fields (temperature from heat)."""
+        for t in self.plan.advances:
+            env = dict(n=state.n, dt=dt, **self.params, **{f"f_{f}": a for f, a in state.arrays.items()})
+            getattr(self.kernels, f"advance{t.key}")(*(env[a] for a in getattr(self.kernels, f"ARGS_advance{t.key}")))
 
     def kernel_source(self) -> str:
         with open(self.kernels.SOURCE_PATH) as fh:

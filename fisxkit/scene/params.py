@@ -51,7 +51,7 @@ class Checker:
             if p.name in mapping:
                 out[p.name] = self.value(mapping[p.name], p, path + (p.name,), where)
             elif p.default is REQUIRED:
-                self.add(path, where, p.name, f"missing required {_describe(p)}")
+                self.add(path, where, p.name, f"required, but missing: expected {_describe(p)}")
             else:
                 out[p.name] = p.default
         return out

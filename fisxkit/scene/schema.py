@@ -10,9 +10,11 @@ import hashlib
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import numpy as np
+
 from ..errors import SceneError
 from ..spec import Param
-from .params import Checker, did_you_mean
+from .params import Checker, _kind, did_you_mean
 from .yamlmarks import load_marked
 
 SECTIONS = ("scene", "time", "integrator", "backend", "materials", "nodes", "dynamics",
@@ -88,6 +90,8 @@ class NodeConfig:
     components: dict  # table name -> component parameters (e.g. binders)
     parent: str | None = None
     mark: tuple = (0, 0)  # line and column of the node in the scene file
+    source: tuple = ()  # the node's path in the YAML data, e.g. ("nodes", 0, "children", 1)
+    ok: bool = field(default=True, compare=False)  # validated without problems (its parents too)
 
 
 @dataclass
@@ -106,6 +110,11 @@ class SceneConfig:
     controllers: list  # (name, params)
     output: dict
     raw: dict = field(repr=False, default_factory=dict)
+    marked: object = field(repr=False, default=None, compare=False)  # the parsed file's line marks
+
+    def mark(self, path, fallback=(0, 0)):
+        """Line and column of a YAML ``path`` (or its nearest written ancestor)."""
+        return self.marked.mark(path) if self.marked is not None else fallback
 
 
 def load(path, registry=None) -> SceneConfig:
@@ -146,18 +155,25 @@ def validate(text: str, file: str = "<scene>", registry=None) -> SceneConfig:
               + did_you_mean(backend["type"], reg.names("backend")))
     elif backend.get("type"):
         spec = reg.get("backend", backend["type"])
-        backend.update(c.params({k: v for k, v in backend_raw.items() if k not in ("type", "threads")},
-                                spec.params, ("backend",), "backend"))
+        rest = {k: v for k, v in backend_raw.items() if k not in ("type", "threads")}
+        backend.update(c.params(rest, spec.params, ("backend",), "backend", extra=tuple(rest)))  # unknown keys: above
     output = section("output", OUTPUT)
-    materials = _materials(c, data.get("materials"))
-    dynamics = _dynamics(c, data.get("dynamics"), reg)
-    nodes = _nodes(c, data.get("nodes"), reg, materials, dynamics)
+    materials, bad_materials = _materials(c, data.get("materials"))
+    dynamics, bad_dynamics = _dynamics(c, data.get("dynamics"), reg)
+    nodes = _nodes(c, data.get("nodes"), reg, materials, dynamics, (bad_materials, bad_dynamics))
     controllers = _controllers(c, data.get("controllers"), reg)
-    if c.problems:
-        raise SceneError(c.problems)
     scene["name"] = scene.get("name") or Path(file).stem
-    return SceneConfig(file, hashlib.sha256(text.encode()).hexdigest(), scene, time, integrator, backend,
-                       materials, nodes, dynamics, controllers, output, data)
+    config = SceneConfig(file, hashlib.sha256(text.encode()).hexdigest(), scene, time, integrator, backend,
+                         materials, nodes, dynamics, controllers, output, data, marked)
+    # geometry: run each generator and topology builder (numpy only; nothing is compiled) on every
+    # node that checked out, so a binder naming a particle the node lacks is found here too
+    from ..build import make_particles
+    seed = scene.get("seed")
+    _, _, geometry_problems = make_particles(config, reg, np.random.default_rng(seed if isinstance(seed, int) else 0))
+    problems = c.problems + geometry_problems
+    if problems:
+        raise SceneError(problems)
+    return config
 
 
 def _backend_extra(reg, name):
@@ -166,30 +182,38 @@ def _backend_extra(reg, name):
 
 
 def _materials(c, value):
+    """Materials by name, and the names of those with problems."""
     value = c.mapping(value, ("materials",), "materials", "")
-    out = {}
+    out, bad = {}, set()
     for name, body in (value or {}).items():
         where = f"materials/{name}"
+        before = len(c.problems)
         body = c.mapping(body, ("materials", name), where, "")
         if body is not None:
             out[name] = c.params(body, MATERIAL, ("materials", name), where)
-    return out
+        if len(c.problems) > before:
+            bad.add(name)
+    return out, bad
 
 
 def _dynamics(c, value, reg):
+    """Dynamics by name, and the names of those with problems."""
     value = c.mapping(value, ("dynamics",), "dynamics", "")
-    out = {}
+    out, bad = {}, set()
     for name, body in (value or {}).items():
         path = ("dynamics", name)
-        spec = reg.get("dynamic", name)
+        spec = reg.get("dynamic", name) if isinstance(name, str) else None
         if spec is None:
             c.add(path, "dynamics", name, f"unknown dynamic plugin {name!r}; installed: "
                   f"{', '.join(reg.names('dynamic'))}" + did_you_mean(name, reg.names("dynamic")))
             continue
+        before = len(c.problems)
         body = c.mapping(body, path, f"dynamics/{name}", "")
         if body is not None:
             out[name] = c.params(body, spec.params, path, f"dynamics/{name}")
-    return out
+        if len(c.problems) > before:
+            bad.add(name)
+    return out, bad
 
 
 def _controllers(c, value, reg):
@@ -205,33 +229,50 @@ def _controllers(c, value, reg):
         if body is None:
             continue
         name = body.get("type")
-        spec = reg.get("controller", name) if isinstance(name, str) else None
+        installed = ", ".join(reg.names("controller"))
+        if "type" not in body:
+            c.add(path, where, "type", f"required, but missing: expected a controller name (installed: {installed})")
+            continue
+        if not isinstance(name, str):
+            c.add(path + ("type",), where, "type", f"expected a controller name (installed: {installed}), "
+                  f"got {_kind(name)} {name!r}")
+            continue
+        spec = reg.get("controller", name)
         if spec is None:
-            c.add(path + ("type",), where, "type", f"unknown controller {name!r}; installed: "
-                  f"{', '.join(reg.names('controller'))}" + did_you_mean(name, reg.names("controller")))
+            c.add(path + ("type",), where, "type", f"unknown controller {name!r}; installed: {installed}"
+                  + did_you_mean(name, reg.names("controller")))
             continue
         params = c.params({k: v for k, v in body.items() if k != "type"}, spec.params, path, f"{where} ({name})")
         out.append((name, params))
     return out
 
 
-def _nodes(c, value, reg, materials, dynamics):
+def _nodes(c, value, reg, materials, dynamics, broken):
+    """Node configs, parents before children; ``broken``: materials and dynamics with problems
+    (a node using one is not built by the geometry check)."""
     out = []
-    if value is None:
-        return out
-    if not isinstance(value, list):
+    if value is not None and not isinstance(value, list):
         c.add(("nodes",), "nodes", "", "expected a list of nodes")
-        return out
+        value = None
     components = {spec.table: spec for spec in (reg.get("dynamic", n) for n in reg.names("dynamic"))
                   if spec.form == "bond" and spec.table}
-    _node_list(c, value, ("nodes",), "", reg, materials, dynamics, components, out)
+    used = set()
+    if value is not None:
+        _node_list(c, value, ("nodes",), "", reg, materials, dynamics, components, out, broken, True, used)
+    for name in dynamics:
+        spec = reg.get("dynamic", name)
+        if spec.form == "bond" and spec.table and spec.table not in used:
+            c.add(("dynamics", name), "dynamics", name,
+                  f"no node declares {spec.table!r}, so the {name!r} dynamic has nothing to act on; give a "
+                  f"node '{spec.table}: {{connect: ...}}' or remove the dynamic")
     return out
 
 
-def _node_list(c, items, path, parent, reg, materials, dynamics, components, out):
+def _node_list(c, items, path, parent, reg, materials, dynamics, components, out, broken, parent_ok, used):
     seen = set()
     for i, body in enumerate(items):
         npath = path + (i,)
+        before = len(c.problems)
         body = c.mapping(body, npath, f"{parent}/[{i}]", "")
         if body is None:
             continue
@@ -259,14 +300,20 @@ def _node_list(c, items, path, parent, reg, materials, dynamics, components, out
         if mat is not None and mat not in materials:
             c.add(npath + ("material",), where, "material", f"unknown material {mat!r}; declared: "
                   f"{', '.join(materials) or 'none'}" + did_you_mean(mat, materials))
-        if gen is not None and gen.makes_particles and mat is None:
-            c.add(npath, where, "material", f"missing required material for a {kind!r} node")
+        if gen is not None and gen.makes_particles and mat is None and "material" not in body:
+            c.add(npath, where, "material", f"required, but missing: a {kind!r} node makes particles, "
+                  f"so it needs a material (declared: {', '.join(map(str, materials)) or 'none'})")
         transform = c.params(core.get("transform") or {}, TRANSFORM, npath + ("transform",), where)
         comps = {}
         for table, spec in components.items():
             if table not in body:
                 continue
+            used.add(table)
             cpath = npath + (table,)
+            if gen is not None and not gen.makes_particles:
+                c.add(cpath, where, table, f"a {kind!r} node makes no particles, so it cannot have {table}; "
+                      f"declare them on a node that makes particles")
+                continue
             if spec.name not in dynamics:
                 c.add(cpath, where, table, f"the node declares {table} but the scene does not declare the "
                       f"{spec.name!r} dynamic; add 'dynamics: {{{spec.name}: {{}}}}'")
@@ -276,11 +323,14 @@ def _node_list(c, items, path, parent, reg, materials, dynamics, components, out
                 defaults = dynamics[spec.name]
                 cparams = tuple(_with_default(p, defaults) for p in spec.component)
                 comps[table] = c.params(cbody, cparams, cpath, f"{where} ({table})")
+        ok = (parent_ok and len(c.problems) == before and gen is not None and mat not in broken[0]
+              and not any(components[t].name in broken[1] for t in comps))
         node = NodeConfig(where, kind, mat, core.get("fixed"), core.get("velocity"), core.get("velocity_sigma"),
-                          transform, params, comps, parent or None, c.marked.mark(npath))
+                          transform, params, comps, parent or None, c.marked.mark(npath), npath, ok)
         out.append(node)
         if core.get("children"):
-            _node_list(c, core["children"], npath + ("children",), where, reg, materials, dynamics, components, out)
+            _node_list(c, core["children"], npath + ("children",), where, reg, materials, dynamics, components,
+                       out, broken, ok, used)
 
 
 def _with_default(p: Param, defaults: dict) -> Param:

@@ -1,5 +1,8 @@
 """YAML with line numbers: compose PyYAML's node tree (safe tags only), then construct plain
-data and a map from each value's path to the line and column where it was written."""
+data and a map from each value's path to the line and column where it was written.
+
+Anchors, aliases and merge keys (``<<: *name``) read as plain data; any tag other than the
+standard scalar ones (``!!str``, ``!!int``, ``!!float`` ...) is refused, never constructed."""
 from __future__ import annotations
 
 import re
@@ -37,35 +40,105 @@ class Marked:
         return self.marks.get((), (1, 1))
 
 
+_MAP_TAG, _SEQ_TAG = "tag:yaml.org,2002:map", "tag:yaml.org,2002:seq"
+_MERGE_TAG = "tag:yaml.org,2002:merge"
+_COLLECTION_TAGS = {_MAP_TAG, _SEQ_TAG} | {f"tag:yaml.org,2002:{t}" for t in ("omap", "pairs", "set")}
+
+
+class _Refused(Exception):
+    """A node the scene format does not accept (an unsafe or unknown tag, a recursive alias)."""
+
+    def __init__(self, node, message):
+        self.node, self.message = node, message
+
+
 def _construct(node, path, marks, problems, file):
     constructor = SceneLoader("")
-    return _build(node, path, marks, problems, file, constructor)
+    return _build(node, path, marks, problems, file, constructor, {}, set())
 
 
-def _build(node, path, marks, problems, file, constructor):
+def _build(node, path, marks, problems, file, constructor, built, active):
+    """Plain data for ``node``. ``built`` maps an already constructed collection node (an
+    anchor written once, used again through an alias) to its value, so aliases never expand
+    more than once; ``active`` holds the collection nodes being constructed (a recursive
+    alias)."""
+    if isinstance(node, (yaml.MappingNode, yaml.SequenceNode)):
+        expected = _MAP_TAG if isinstance(node, yaml.MappingNode) else _SEQ_TAG
+        if node.tag != expected:
+            if node.tag in SceneLoader.yaml_constructors and node.tag not in _COLLECTION_TAGS:
+                raise _Refused(node, f"the tag {_short(node.tag)} cannot mark a "
+                                     f"{'mapping' if expected == _MAP_TAG else 'list'}")
+            raise _Refused(node, f"the tag {_short(node.tag)} is not allowed in a scene (plain mappings, "
+                                 f"lists and scalars only)")
+        if id(node) in active:
+            raise _Refused(node, "an alias refers to the mapping or list that contains it")
+        if id(node) in built:
+            return built[id(node)]
     if isinstance(node, yaml.MappingNode):
-        out = {}
+        out, merged = {}, []
+        active.add(id(node))
         for key_node, value_node in node.value:
             if not isinstance(key_node, yaml.ScalarNode):
                 problems.append(Problem(file, key_node.start_mark.line + 1, key_node.start_mark.column + 1,
                                         "", "", "mapping keys must be plain names"))
                 continue
-            key = constructor.construct_object(key_node)
+            if key_node.tag == _MERGE_TAG:  # "<<: *anchor" (or a list of them): keys written here win
+                mark = (key_node.start_mark.line + 1, key_node.start_mark.column + 1)
+                value = _build(value_node, path, {}, problems, file, constructor, built, active)
+                for part in value if isinstance(value, list) else [value]:
+                    if not isinstance(part, dict):
+                        raise _Refused(value_node, "a merge key '<<' takes a mapping (an alias such as "
+                                                   "*name) or a list of mappings")
+                    merged.append((part, mark))
+                continue
+            key = _scalar(key_node, constructor)
             if key in out:
                 problems.append(Problem(file, key_node.start_mark.line + 1, key_node.start_mark.column + 1,
                                         "", str(key), "duplicate key (each key may appear once in a mapping)"))
             sub = path + (key,)
             marks[sub] = (key_node.start_mark.line + 1, key_node.start_mark.column + 1)
-            out[key] = _build(value_node, sub, marks, problems, file, constructor)
+            out[key] = _build(value_node, sub, marks, problems, file, constructor, built, active)
+        for part, mark in merged:
+            for key, value in part.items():
+                if key not in out:
+                    out[key] = value
+                    marks[path + (key,)] = mark
+        active.discard(id(node))
+        built[id(node)] = out
         return out
     if isinstance(node, yaml.SequenceNode):
         out = []
+        active.add(id(node))
         for i, item in enumerate(node.value):
             sub = path + (i,)
             marks[sub] = (item.start_mark.line + 1, item.start_mark.column + 1)
-            out.append(_build(item, sub, marks, problems, file, constructor))
+            out.append(_build(item, sub, marks, problems, file, constructor, built, active))
+        active.discard(id(node))
+        built[id(node)] = out
         return out
-    return constructor.construct_object(node, deep=True)
+    return _scalar(node, constructor)
+
+
+def _scalar(node, constructor):
+    if node.tag not in SceneLoader.yaml_constructors or node.tag in _COLLECTION_TAGS:
+        raise _Refused(node, f"the tag {_short(node.tag)} is not allowed in a scene (plain mappings, lists "
+                             f"and scalars only)")
+    try:
+        return constructor.construct_object(node, deep=True)
+    except yaml.YAMLError:
+        raise
+    except Exception:  # an explicit tag on a value it cannot read, e.g. "!!int abc"
+        raise _Refused(node, f"{node.value!r} is not a valid {_short(node.tag)} value") from None
+
+
+def _short(tag):
+    """``!!python/object:os.system`` for ``tag:yaml.org,2002:python/object:os.system``."""
+    return "!!" + tag[len("tag:yaml.org,2002:"):] if tag.startswith("tag:yaml.org,2002:") else tag
+
+
+def _end_of_text(mark, text):
+    """Whether ``mark`` lies at the end of the text (past its last written character)."""
+    return mark is not None and not text[mark.index:].strip()
 
 
 def load_marked(text: str, file: str = "<scene>") -> Marked:
@@ -73,16 +146,27 @@ def load_marked(text: str, file: str = "<scene>") -> Marked:
     try:
         node = yaml.compose(text, Loader=SceneLoader)
     except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None) or getattr(exc, "context_mark", None)
-        line, col = (mark.line + 1, mark.column + 1) if mark else (0, 0)
+        problem_mark = getattr(exc, "problem_mark", None)
+        context_mark = getattr(exc, "context_mark", None)
+        context = getattr(exc, "context", None)
         what = getattr(exc, "problem", None) or str(exc)
+        # an unclosed bracket or quote is reported at the end of the text: point at where it opened
+        mark = problem_mark
+        if mark is None or (context_mark is not None and _end_of_text(problem_mark, text)):
+            mark = context_mark
+        if context and context_mark is not None:
+            what = f"{what} ({context} that starts at line {context_mark.line + 1}, column {context_mark.column + 1})"
+        line, col = (mark.line + 1, mark.column + 1) if mark else (0, 0)
         raise SceneError([Problem(file, line, col, "", "", f"malformed YAML: {what}")]) from None
     marks, problems = {(): (1, 1)}, []
     if node is None:
         return Marked({}, marks, file)
     try:
         data = _construct(node, (), marks, problems, file)
-    except yaml.YAMLError as exc:  # e.g. an unsafe tag such as !!python/object
+    except _Refused as exc:
+        mark = exc.node.start_mark
+        raise SceneError([Problem(file, mark.line + 1, mark.column + 1, "", "", f"unsupported YAML: {exc.message}")]) from None
+    except yaml.YAMLError as exc:  # e.g. a malformed !!binary value
         mark = getattr(exc, "problem_mark", None)
         line, col = (mark.line + 1, mark.column + 1) if mark else (0, 0)
         raise SceneError([Problem(file, line, col, "", "", f"unsupported YAML: {getattr(exc, 'problem', exc)}")]) from None

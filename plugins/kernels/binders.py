@@ -23,31 +23,48 @@ _DIAGONAL_OFFSETS = [(1, 1, 0), (1, -1, 0), (1, 0, 1), (1, 0, -1), (0, 1, 1), (0
 
 def build_table(positions, lattice, radius, params):
     """Binders of one node (indices local to the node)."""
+    from fisxkit.errors import ParamError  # a complaint about one key, located at its line
+
     n = len(positions)
     mode = params["connect"]
     if mode == "pairs":
         if params["pairs"] is None:
-            raise ValueError("connect: pairs needs a 'pairs' list [[a, b], ...]")
-        try:
-            ab = np.asarray(params["pairs"], dtype=np.int64).reshape(-1, 2)
-        except (TypeError, ValueError):
-            raise ValueError("pairs must be a list of [a, b] integer index pairs") from None
+            raise ParamError("pairs", "connect: pairs needs a 'pairs' list [[a, b], ...]")
+        pairs = params["pairs"]
+        if not all(isinstance(p, (list, tuple)) and len(p) == 2
+                   and all(isinstance(i, int) and not isinstance(i, bool) for i in p) for p in pairs):
+            raise ParamError("pairs", "pairs must be a list of [a, b] pairs of integer particle indices")
+        ab = np.asarray(pairs, dtype=np.int64).reshape(-1, 2)
         bad = np.unique(ab[(ab < 0) | (ab >= n)])
         if len(bad):
-            raise ValueError(f"pairs name particle {', '.join(map(str, bad[:5]))}, but the node has "
-                             f"particles 0 to {n - 1} only")
+            raise ParamError("pairs", f"pairs name particle{'s' * (len(bad) > 1)} "
+                             f"{', '.join(map(str, bad[:5]))}{' ...' if len(bad) > 5 else ''}, but the node "
+                             f"has {n} particle{'s' * (n != 1)} (indices 0 to {n - 1})")
         if np.any(ab[:, 0] == ab[:, 1]):
-            raise ValueError("pairs may not bind a particle to itself")
+            i = int(ab[ab[:, 0] == ab[:, 1]][0, 0])
+            raise ParamError("pairs", f"pairs may not bind a particle to itself ([{i}, {i}])")
+        key = np.sort(ab, axis=1)
+        uniq, counts = np.unique(key, axis=0, return_counts=True)
+        if np.any(counts > 1):
+            a0, b0 = uniq[counts > 1][0]
+            raise ParamError("pairs", f"pairs lists the binder between {a0} and {b0} more than once")
         a, b = ab[:, 0], ab[:, 1]
     elif mode == "lattice":
         if lattice is None:
-            raise ValueError("connect: lattice needs a node on a cubic lattice (packing: cubic); use connect: within")
+            raise ParamError("connect", "connect: lattice needs a node on a cubic lattice (a block or bed "
+                             "with packing: cubic); use connect: within")
         a, b = _lattice_pairs(lattice, params["diagonals"])
     else:
         distance = params["distance"] or 1.5 * 2.0 * float(np.mean(radius))
         a, b = pairs_within(positions, distance)
     if len(a) == 0:
-        raise ValueError("the binders connect no particles; increase distance")
+        if mode == "pairs":
+            raise ParamError("pairs", "pairs is empty: the binders connect no particles")
+        if mode == "lattice":
+            raise ParamError("connect", "the lattice binders connect no particles: the node has no "
+                             "neighbouring lattice sites")
+        raise ParamError("distance", f"the binders connect no particles: no two particles are closer than "
+                         f"{distance:g} m; increase distance")
     rest = (np.full(len(a), params["rest"]) if params["rest"] is not None
             else np.linalg.norm(positions[a] - positions[b], axis=1))
     return {"a": a.astype(np.int64), "b": b.astype(np.int64), "rest": rest,

@@ -2,6 +2,8 @@
 particles sit on a cubic grid, their integer ``lattice`` coordinates (for lattice binders)."""
 import numpy as np
 
+from fisxkit.errors import ParamError
+
 
 def _spacing(params, material):
     return params["spacing"] or 2.0 * material["radius"]
@@ -28,7 +30,12 @@ def _lattice(size, spacing, packing):
     corners = np.stack([i.ravel(), j.ravel(), k.ravel()], axis=1) * a
     pos = (corners[:, None, :] + basis[None, :, :]).reshape(-1, 3)
     half = size / 2.0
-    pos -= (pos.max(axis=0) + pos.min(axis=0)) / 2.0
+    centre = (pos.max(axis=0) + pos.min(axis=0)) / 2.0
+    # thinner than one layer (a/2) along an axis: centre a layer there instead, so the node
+    # still makes one layer (as the cubic lattice does)
+    thin = size < a / 2.0
+    centre[thin] = np.round(centre[thin] / (a / 2.0)) * (a / 2.0)
+    pos -= centre
     inside = np.all(np.abs(pos) <= half + 1e-9, axis=1)
     return pos[inside], None
 
@@ -43,7 +50,7 @@ def block(params, material, rng):
     spacing = _spacing(params, material)
     size = np.asarray(params["size"])
     if np.any(size <= 0):
-        raise ValueError(f"size must be positive along every axis, got {list(params['size'])}")
+        raise ParamError("size", f"size must be positive along every axis, got {list(params['size'])}")
     pos, lattice = _lattice(size, spacing, params["packing"])
     half = size / 2.0
     if params["shape"] == "sphere":
@@ -63,7 +70,8 @@ def bed(params, material, rng):
     spacing = _spacing(params, material)
     sx, sy, depth = params["size"]
     if sx <= 0 or sy <= 0 or depth < 0:
-        raise ValueError(f"size must be positive along x and y and not negative along z, got {list(params['size'])}")
+        raise ParamError("size", f"size must be positive along x and y and not negative along z, "
+                                 f"got {list(params['size'])}")
     layers_depth = max(depth, spacing * 0.5)
     pos, lattice = _lattice((sx, sy, layers_depth), spacing, params["packing"])
     pos[:, 2] -= pos[:, 2].max()  # top layer's centres at z = 0
@@ -80,9 +88,9 @@ def particles(params, material, rng):
         if params[key] is not None:
             values = _rows(params[key], width, key)
             if len(values) != len(points):
-                raise ValueError(f"{key} has {len(values)} entries but points has {len(points)}")
+                raise ParamError(key, f"{key} has {len(values)} entries but points has {len(points)}")
             if width == 0 and np.any(values <= 0):
-                raise ValueError(f"every entry of {key} must be > 0")
+                raise ParamError(key, f"every entry of {key} must be > 0")
             out[name] = values
     return out
 
@@ -92,12 +100,24 @@ def group(params, material, rng):
 
 
 def _rows(values, width, key):
+    what = "[x, y, z] triples" if width else "numbers"
+    if not _numbers_only(values):
+        raise ParamError(key, f"{key} must be a list of {what}")
     try:
         arr = np.asarray(values, dtype=np.float64)
     except (TypeError, ValueError):
-        raise ValueError(f"{key} must be a list of numbers{' triples [x, y, z]' if width else ''}") from None
+        raise ParamError(key, f"{key} must be a list of {what}") from None
+    if arr.size == 0:
+        raise ParamError(key, f"{key} is empty; give at least one entry")
     if (width and (arr.ndim != 2 or arr.shape[1] != width)) or (not width and arr.ndim != 1):
-        raise ValueError(f"{key} must be a list of {'[x, y, z] triples' if width else 'numbers'}")
+        raise ParamError(key, f"{key} must be a list of {what}")
     if not np.all(np.isfinite(arr)):
-        raise ValueError(f"{key} must hold finite numbers")
+        raise ParamError(key, f"{key} must hold finite numbers")
     return arr
+
+
+def _numbers_only(values):
+    """Nested lists whose leaves are all numbers (not text, not true/false)."""
+    if isinstance(values, (list, tuple)):
+        return all(_numbers_only(v) for v in values)
+    return isinstance(values, (int, float, np.integer, np.floating)) and not isinstance(values, bool)
