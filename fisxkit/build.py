@@ -101,7 +101,7 @@ def make_particles(config, registry, rng, modules=None):
         vel = np.empty((n, 3))
         vel[:] = node.velocity
         if "velocities" in made:
-            vel += np.asarray(made["velocities"], dtype=np.float64) @ m[:3, :3].T
+            vel += np.asarray(made["velocities"], dtype=np.float64) @ rotation(node.transform["rotate"]).T
         if node.velocity_sigma:
             vel += rng.normal(0.0, node.velocity_sigma, size=(n, 3))
         fixed = gen.fixed if node.fixed is None else node.fixed

@@ -83,7 +83,9 @@ class Plan:
         seen = {}
         for t in terms:
             for o in t.outputs:
-                seen.setdefault(o.name, o)
+                if seen.setdefault(o.name, o) != o:
+                    raise PluginError(f"dynamic {t.bound.spec.name!r} declares output {o.name!r} as {o}, but "
+                                      f"another dynamic of the phase declares it as {seen[o.name]}")
         return list(seen.values())
 
     def half(self, phase) -> bool:

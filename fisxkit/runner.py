@@ -87,11 +87,11 @@ class Runner:
 
     # -- run -------------------------------------------------------------------------
     def prepare(self, resume=False):
+        ckpt = self.out / "checkpoint.npz"
+        if resume and not ckpt.exists():
+            raise FileNotFoundError(f"--resume: no checkpoint at {ckpt}")
         (self.out / "frames").mkdir(parents=True, exist_ok=True)
         if resume:
-            ckpt = self.out / "checkpoint.npz"
-            if not ckpt.exists():
-                raise FileNotFoundError(f"--resume: no checkpoint at {ckpt}")
             meta = restore(self.sim, ckpt)
             if meta["scene_hash"] != self.sim.config.text_hash:
                 print(f"warning: {self.sim.config.file} changed since the checkpoint was written", file=sys.stderr)
@@ -140,6 +140,9 @@ class Runner:
             raise
         except KeyboardInterrupt:
             status, message = "interrupted", "interrupted by the user; resume with --resume"
+            raise
+        except Exception as exc:
+            status, message = "failed", f"{type(exc).__name__}: {exc}"
             raise
         finally:
             if self.progress:

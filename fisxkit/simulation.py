@@ -199,8 +199,7 @@ class Simulation:
             if len(idx) > 5:
                 text += f" and {len(idx) - 5} more"
             dyn = self.blame(idx[:5])
-            if dyn:
-                text += f"; dynamic {dyn}"
+            text += f"; dynamic {dyn}" if dyn else "; no force acts on them: their velocity alone is too large"
         return text + ". Reduce integrator.dt or use a smaller step controller scale."
 
     def blame(self, idx) -> str:
@@ -212,8 +211,8 @@ class Simulation:
             mag = math.inf if not np.isfinite(f).all() else float(np.abs(f).max(initial=0.0))
             if mag > worst:
                 worst, name = mag, dyn
-        if not name:
-            return ""
+        if not name or worst == 0.0:
+            return ""  # no force involved: the velocity alone is too large
         return f"'{name}' (|F| = {worst:.3g} N)" if math.isfinite(worst) else f"'{name}' (non-finite force)"
 
 

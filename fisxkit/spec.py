@@ -1,9 +1,9 @@
 """Plugin descriptors: what a plugin says about itself without importing its kernel.
 
 A plugin's entry module returns these from the ``fisxkit_plugins`` hook. They are plain
-frozen dataclasses, cheap to build, so ``fisxkit plugins`` and scene validation never import
-or compile a kernel. The kernel module named by ``kernel`` is imported only when a scene
-declares the plugin.
+frozen dataclasses, cheap to build, so ``fisxkit plugins`` imports no kernel. The module
+named by ``kernel`` is imported only when a scene declares the plugin (validation runs the
+declared generators and topology builders, plain NumPy; numba code compiles only to run).
 """
 from __future__ import annotations
 

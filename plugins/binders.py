@@ -17,7 +17,7 @@ def fisxkit_plugins():
                   doc="within: every pair closer than distance; lattice: grid neighbours of a cubic "
                       "block; pairs: the listed index pairs"),
             Param("distance", "float", None, "m", "within: connect pairs closer than this "
-                  "(default 1.5 x the mean spacing of twice the radius)", min=0, open_min=True),
+                  "(default 3 x the mean particle radius)", min=0, open_min=True),
             Param("diagonals", "bool", True, doc="lattice: also connect face and body diagonals (shear stiffness)"),
             Param("pairs", "list", None, doc="pairs: [[a, b], ...] particle indices within the node"),
             Param("rest", "float", None, "m", "rest length of every binder; default the length at creation",

@@ -7,6 +7,6 @@ from fisxkit.spec import DynamicSpec, Param
 def fisxkit_plugins():
     return [DynamicSpec(
         name="gravity", form="body", kernel="fisxkit_plugins.kernels.gravity",
-        doc="F = m g on every free particle.",
+        doc="F = m g on every particle (fixed particles do not move, whatever their force).",
         params=(Param("g", "vec3", (0.0, 0.0, -9.81), "m/s^2", "gravitational acceleration"),),
         reads=("mass",), writes=("force",))]

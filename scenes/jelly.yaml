@@ -22,7 +22,7 @@ nodes:
   - name: bed
     kind: bed                 # fixed by default
     material: stone
-    size: [1.6, 1.6, 0.1]     # two layers of particles, top centres at z = 0
+    size: [1.6, 1.6, 0.1]     # one layer of 16 x 16 particles, centres at z = 0
   - name: jelly
     kind: block
     material: jelly

@@ -5,9 +5,11 @@ from __future__ import annotations
 import time
 
 import numba
+from numba.core.errors import NumbaError
 import numpy as np
 
 from .. import fusion
+from ..errors import PluginError
 from .cells import CellList
 
 
@@ -72,7 +74,7 @@ class SingleScope:
             self.cells.build(state.position, rc)
             t0 = self._tick("cells", t0)
             c = self.cells
-            for phase in self.plan.phases:
+            for phase, terms in self.plan.phases.items():
                 gather = getattr(k, f"GATHER_phase{phase}")
                 getattr(k, f"gather_phase{phase}")(c.order, *(state.arrays[f] for f in gather),
                                                     *(self._sorted[f] for f in gather))
@@ -84,25 +86,36 @@ class SingleScope:
                     env[f"buf_{name}"] = buf
                 for name in self.accumulators:
                     env[name] = state.arrays[name]
-                getattr(k, f"phase{phase}")(*(env[a] for a in getattr(k, f"ARGS_phase{phase}")))
+                self._call(f"phase{phase}", env, terms)
                 t0 = self._tick(f"phase {phase}", t0)
         for t in self.plan.bonds:
             start, other, row = self._bonds[t.key]
             table = self.model.tables[t.bound.spec.table]
             env = dict(n=n, bond_start=start, bond_other=other, bond_row=row, **self.params,
                        **state.arrays, **{f"t_{c}": table[c] for c in table})
-            getattr(k, f"bond{t.key}")(*(env[a] for a in getattr(k, f"ARGS_bond{t.key}")))
+            self._call(f"bond{t.key}", env, [t])
             t0 = self._tick(t.bound.spec.name, t0)
         if self.plan.bodies:
             env = dict(n=n, **self.params, **state.arrays, **{f"f_{f}": a for f, a in state.arrays.items()})
-            k.bodies(*(env[a] for a in k.ARGS_bodies))
+            self._call("bodies", env, self.plan.bodies)
             self._tick("bodies", t0)
 
     def advance(self, state, dt):
         """After the step: per-particle updates of advanced fields (temperature from heat)."""
         for t in self.plan.advances:
             env = dict(n=state.n, dt=dt, **self.params, **{f"f_{f}": a for f, a in state.arrays.items()})
-            getattr(self.kernels, f"advance{t.key}")(*(env[a] for a in getattr(self.kernels, f"ARGS_advance{t.key}")))
+            self._call(f"advance{t.key}", env, [t])
+
+    def _call(self, name, env, terms):
+        """Run generated kernel ``name`` with arguments from ``env``; a compile error names the
+        dynamics whose code it holds."""
+        try:
+            getattr(self.kernels, name)(*(env[a] for a in getattr(self.kernels, f"ARGS_{name}")))
+        except NumbaError as exc:
+            who = ", ".join(sorted({f"{t.bound.spec.name!r} ({t.bound.spec.dist})" for t in terms}))
+            first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+            raise PluginError(f"the fused kernel {name} of {self.kernels.SOURCE_PATH} failed to compile "
+                              f"for dynamics {who}: {first}; see `fisxkit kernel SCENE`") from exc
 
     def kernel_source(self) -> str:
         with open(self.kernels.SOURCE_PATH) as fh:

@@ -41,8 +41,12 @@ def restore(sim, path):
     """Load a checkpoint into ``sim`` (same scene): state arrays, time and counters."""
     meta, arrays, tables = read_checkpoint(path)
     s = sim.state
-    if set(arrays) != set(s.arrays) or arrays["id"].shape != s.arrays["id"].shape:
-        raise ValueError(f"{path} holds a different particle set than the scene builds")
+    if (set(arrays) != set(s.arrays) or arrays["id"].shape != s.arrays["id"].shape
+            or set(tables) != set(sim.model.tables)
+            or any(set(cols) != set(sim.model.tables[t]) or len(cols["a"]) != len(sim.model.tables[t]["a"])
+                   for t, cols in tables.items())):
+        raise ValueError(f"{path} holds other particles, fields or topology than the scene builds; "
+                         f"run without --resume to start afresh")
     for k, v in arrays.items():
         s.arrays[k][...] = v
     for table, cols in tables.items():

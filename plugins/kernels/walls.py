@@ -24,7 +24,7 @@ class Walls:
         self.lo = np.asarray(params["min"], dtype=np.float64)
         self.hi = np.asarray(params["max"], dtype=np.float64)
         if np.any(self.hi <= self.lo):
-            raise ValueError(f"max must exceed min on every axis, got min {list(self.lo)} and max {list(self.hi)}")
+            raise ValueError(f"max must exceed min on every axis, got min {self.lo.tolist()} and max {self.hi.tolist()}")
 
     def __call__(self, ctx):
         s = ctx.state
