@@ -72,16 +72,19 @@ def measure(n: int, steps: int = 200, threads: int = 0, repeat: int = 2, warmup:
             "timings": dict(sim.backend.timings)}
 
 
-PEER_125K = 1.84e6  # careful hand-written numba cell list, float64, 2 threads (FLUID-BOX.md)
+# careful hand-written numba cell list, float64, 2 threads, measured on this machine kind
+# (shared/bench/FLUID-BOX.md), by particle count
+PEER_HAND_NUMBA = {8000: 2.16e6, 32768: 1.80e6, 125000: 1.84e6}
 
 
 def main(args) -> int:
     print(f"{'N':>8} {'threads':>7} {'Mpart-steps/s':>14} {'neighbours':>10} {'vs hand numba':>13}")
     for n in args.n:
         r = measure(n, args.steps, args.threads, args.repeat)
-        ratio = r["particle_steps_per_second"] / PEER_125K
+        peer = PEER_HAND_NUMBA.get(r["particles"])
+        ratio = f"{r['particle_steps_per_second'] / peer:>12.2f}x" if peer else f"{'-':>13}"
         print(f"{r['particles']:>8} {r['threads']:>7} {r['particle_steps_per_second'] / 1e6:>14.3f} "
-              f"{r['mean_neighbours']:>10.1f} {ratio:>12.2f}x")
+              f"{r['mean_neighbours']:>10.1f} {ratio}")
         total = sum(r["timings"].values())
         print("         " + ", ".join(f"{k} {v / total:.0%}" for k, v in r["timings"].items()))
     return 0
