@@ -44,6 +44,25 @@ def bind_dynamics(config, registry) -> list:
     return bound
 
 
+def field_defaults(config, registry) -> dict:
+    """Settable plugin fields and their scene-wide default: the declared dynamic's parameter
+    of the same name, else the field descriptor's default."""
+    from .scene.schema import field_params
+    out = {}
+    for p in field_params(registry, config.dynamics):
+        out[p.name] = next((params[p.name] for params in config.dynamics.values() if p.name in params),
+                           next(f.default for n in config.dynamics for f in registry.get("dynamic", n).fields
+                                if f.name == p.name))
+    return out
+
+
+def field_values(defaults, node, material) -> dict:
+    """Initial field values of a node's particles: the node's own, else its material's, else
+    the scene-wide default."""
+    return {name: node.fields.get(name, material.get(name) if material.get(name) is not None else value)
+            for name, value in defaults.items()}
+
+
 def make_particles(config, registry, rng, modules=None):
     """Run every node's generator and topology builders (numpy only).
 
@@ -60,6 +79,7 @@ def make_particles(config, registry, rng, modules=None):
             if spec is not None and spec.form == "bond" and spec.table:
                 modules[spec.table] = load(spec.kernel)
     materials = list(config.materials)
+    defaults = field_defaults(config, registry)
     world = {}
     chunks, topology, problems = [], {}, []
     offset = 0
@@ -117,9 +137,12 @@ def make_particles(config, registry, rng, modules=None):
             built["a"] = built["a"] + offset
             built["b"] = built["b"] + offset
             topology.setdefault(table, []).append(built)
-        chunks.append(dict(position=pos, velocity=vel, radius=radius, mass=mass,
-                           fixed=np.full(n, fixed), material=np.full(n, materials.index(node.material)),
-                           node=np.full(n, node_index)))
+        chunk = dict(position=pos, velocity=vel, radius=radius, mass=mass,
+                     fixed=np.full(n, fixed), material=np.full(n, materials.index(node.material)),
+                     node=np.full(n, node_index))
+        for name, value in field_values(defaults, node, mat).items():
+            chunk[name] = np.full(n, value)
+        chunks.append(chunk)
         offset += n
     return chunks, topology, problems
 
@@ -134,11 +157,10 @@ def build(config, registry):
     if problems:
         raise SceneError(problems)
     offset = sum(len(c["position"]) for c in chunks)
-    fields = tuple(f for d in dynamics for f in d.spec.fields)
+    fields = tuple({f.name: f for d in reversed(dynamics) for f in d.spec.fields}.values())
     state = State(offset, fields)
-    for key in ("position", "velocity", "radius", "mass", "fixed", "material", "node"):
-        if chunks:
-            state.arrays[key][:] = np.concatenate([c[key] for c in chunks])
+    for key in chunks[0] if chunks else ():
+        state.arrays[key][:] = np.concatenate([c[key] for c in chunks])
     state.arrays["id"][:] = np.arange(offset)
     state.inv_mass[:] = np.where(state.fixed, 0.0, 1.0 / state.mass)
     state.velocity[state.fixed] = 0.0

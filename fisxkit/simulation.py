@@ -24,7 +24,7 @@ import numpy as np
 
 from . import integrate
 from .build import build
-from .errors import SceneError, Problem, SimulationFailure
+from .errors import SimulationFailure
 from .registry import load, registry as default_registry
 from .scene import schema
 from .stepping import make_step_controller
@@ -49,6 +49,14 @@ class Context:
     def time(self):
         return self._sim.state.time
 
+    @property
+    def material_names(self) -> list:
+        return self._sim.model.material_names
+
+    @property
+    def node_paths(self) -> list:
+        return self._sim.model.node_paths
+
     def set_constants(self, dynamic: str, **values):
         """Change kernel constants of a declared dynamic (takes effect next force pass)."""
         self._sim.model.dynamic(dynamic).constants.update(values)
@@ -66,21 +74,13 @@ class Simulation:
         bspec = self.registry.get("backend", config.backend["type"])
         self.backend = load(bspec.kernel, bspec)(self.model, self.state, config.backend)
         self.stepper = make_step_controller(config.integrator, config.time["frame_time"])
+        self.ctx = Context(self)
         self.controllers = {p: [] for p in POINTS}
-        problems = []
-        for index, (name, params) in enumerate(config.controllers):
+        for name, params in config.controllers:
             spec = self.registry.get("controller", name)
-            try:
-                ctl = load(spec.kernel, spec)(params)
-            except ValueError as exc:
-                line, col = _controller_mark(config, index)
-                problems.append(Problem(config.file, line, col, f"controllers[{index}] ({name})", "", str(exc)))
-                continue
+            ctl = load(spec.kernel, spec)(params, self.ctx)  # parameters were checked by validation
             for point in spec.at:
                 self.controllers[point].append(ctl)
-        if problems:
-            raise SceneError(problems)
-        self.ctx = Context(self)
         self.max_move = config.integrator["max_move"]
         self.last_dt = 0.0
         self.dt_range = [math.inf, 0.0]
@@ -214,14 +214,6 @@ class Simulation:
         if not name or worst == 0.0:
             return ""  # no force involved: the velocity alone is too large
         return f"'{name}' (|F| = {worst:.3g} N)" if math.isfinite(worst) else f"'{name}' (non-finite force)"
-
-
-def _controller_mark(config, index):
-    from .scene.yamlmarks import load_marked
-    try:
-        return load_marked(open(config.file).read(), config.file).mark(("controllers", index))
-    except (OSError, SceneError):
-        return (0, 0)
 
 
 def load_scene(path, registry=None) -> Simulation:

@@ -17,9 +17,10 @@ def did_you_mean(word, options) -> str:
 class Checker:
     """Collects problems for one scene file; ``where`` is a scene-node path like ``/bed``."""
 
-    def __init__(self, marked):
+    def __init__(self, marked, field_owners=None):
         self.marked = marked
         self.problems: list[Problem] = []
+        self.field_owners = field_owners or {}  # field name -> dynamics that bring it (undeclared ones)
 
     def add(self, path, where, key, message):
         line, col = self.marked.mark(path)
@@ -27,10 +28,17 @@ class Checker:
 
     def unknown_keys(self, mapping, allowed, path, where, what="key"):
         for key in mapping:
-            if key not in allowed:
+            if key in allowed:
+                continue
+            owners = self.field_owners.get(key)
+            if owners and what == "key":
                 self.add(path + (key,), where, key,
-                         f"unknown {what}; expected one of: {', '.join(sorted(map(str, allowed)))}"
-                         + did_you_mean(key, allowed))
+                         f"{key!r} is a particle field of the {' or '.join(map(repr, owners))} dynamic, which "
+                         f"the scene does not declare; add it under dynamics or remove this key")
+                continue
+            self.add(path + (key,), where, key,
+                     f"unknown {what}; expected one of: {', '.join(sorted(map(str, allowed)))}"
+                     + did_you_mean(key, allowed))
 
     def mapping(self, value, path, where, key):
         """``value`` as a mapping (``None`` reads as empty), or a problem."""

@@ -16,6 +16,10 @@ from ..errors import SceneError
 from ..spec import Param
 from .params import Checker, _kind, did_you_mean
 from .yamlmarks import load_marked
+from ..registry import load as load_plugin
+from ..state import CORE_FIELDS, INDEX_FIELDS
+
+CORE_FIELD_NAMES = {f.name for f in CORE_FIELDS} | set(INDEX_FIELDS)
 
 SECTIONS = ("scene", "time", "integrator", "backend", "materials", "nodes", "dynamics",
             "controllers", "output")
@@ -92,6 +96,7 @@ class NodeConfig:
     mark: tuple = (0, 0)  # line and column of the node in the scene file
     source: tuple = ()  # the node's path in the YAML data, e.g. ("nodes", 0, "children", 1)
     ok: bool = field(default=True, compare=False)  # validated without problems (its parents too)
+    fields: dict = field(default_factory=dict)  # values of plugin fields set on the node
 
 
 @dataclass
@@ -158,10 +163,15 @@ def validate(text: str, file: str = "<scene>", registry=None) -> SceneConfig:
         rest = {k: v for k, v in backend_raw.items() if k not in ("type", "threads")}
         backend.update(c.params(rest, spec.params, ("backend",), "backend", extra=tuple(rest)))  # unknown keys: above
     output = section("output", OUTPUT)
-    materials, bad_materials = _materials(c, data.get("materials"))
     dynamics, bad_dynamics = _dynamics(c, data.get("dynamics"), reg)
-    nodes = _nodes(c, data.get("nodes"), reg, materials, dynamics, (bad_materials, bad_dynamics))
-    controllers = _controllers(c, data.get("controllers"), reg)
+    fields = field_params(reg, dynamics)
+    for name in reg.names("dynamic"):
+        if name not in dynamics:
+            for f in reg.get("dynamic", name).fields:
+                c.field_owners.setdefault(f.name, []).append(name)
+    materials, bad_materials = _materials(c, data.get("materials"), fields)
+    nodes = _nodes(c, data.get("nodes"), reg, materials, dynamics, (bad_materials, bad_dynamics), fields)
+    controllers = _controllers(c, data.get("controllers"), reg, dynamics, materials)
     scene["name"] = scene.get("name") or Path(file).stem
     config = SceneConfig(file, hashlib.sha256(text.encode()).hexdigest(), scene, time, integrator, backend,
                          materials, nodes, dynamics, controllers, output, data, marked)
@@ -181,7 +191,20 @@ def _backend_extra(reg, name):
     return tuple(p.name for p in spec.params) if spec else ()
 
 
-def _materials(c, value):
+def field_params(reg, dynamics) -> tuple:
+    """Per-particle fields the declared dynamics bring that a material or node may set
+    (temperature, viscosity...; not accumulators such as heat), as parameters."""
+    out = {}
+    for name in dynamics:
+        spec = reg.get("dynamic", name)
+        produced = {o.name for o in spec.all_outputs()}
+        for f in spec.fields:
+            if f.name not in produced and f.shape == () and f.name not in out:
+                out[f.name] = Param(f.name, "float", None, f.unit, f.doc or f"initial {f.name} (from {name})")
+    return tuple(out.values())
+
+
+def _materials(c, value, fields=()):
     """Materials by name, and the names of those with problems."""
     value = c.mapping(value, ("materials",), "materials", "")
     out, bad = {}, set()
@@ -190,7 +213,7 @@ def _materials(c, value):
         before = len(c.problems)
         body = c.mapping(body, ("materials", name), where, "")
         if body is not None:
-            out[name] = c.params(body, MATERIAL, ("materials", name), where)
+            out[name] = c.params(body, MATERIAL + fields, ("materials", name), where)
         if len(c.problems) > before:
             bad.add(name)
     return out, bad
@@ -216,7 +239,7 @@ def _dynamics(c, value, reg):
     return out, bad
 
 
-def _controllers(c, value, reg):
+def _controllers(c, value, reg, dynamics, materials):
     if value is None:
         return []
     if not isinstance(value, list):
@@ -242,12 +265,30 @@ def _controllers(c, value, reg):
             c.add(path + ("type",), where, "type", f"unknown controller {name!r}; installed: {installed}"
                   + did_you_mean(name, reg.names("controller")))
             continue
-        params = c.params({k: v for k, v in body.items() if k != "type"}, spec.params, path, f"{where} ({name})")
+        where = f"{where} ({name})"
+        before = len(c.problems)
+        params = c.params({k: v for k, v in body.items() if k != "type"}, spec.params, path, where)
+        have = CORE_FIELD_NAMES | {f.name for d in dynamics for f in reg.get("dynamic", d).fields}
+        missing = [f for f in spec.reads + spec.writes if f not in have]
+        if missing:
+            providers = sorted({d for d in reg.names("dynamic") for f in missing
+                                if any(x.name == f for x in reg.get("dynamic", d).fields)})
+            c.add(path, where, "type", f"needs the particle field{'s' * (len(missing) > 1)} {', '.join(missing)}, "
+                  f"which {' and '.join(providers) or 'no installed dynamic'} bring{'s' * (len(providers) == 1)}; "
+                  f"declare {'it' if len(providers) == 1 else 'them'} under dynamics")
+        elif len(c.problems) == before:
+            check = getattr(load_plugin(spec.kernel, spec), "check", None)
+            try:
+                if check is not None:
+                    check(params, list(materials))
+            except ValueError as exc:
+                key = getattr(exc, "key", "")
+                c.add(path + ((key,) if key else ()), where, key, str(exc))
         out.append((name, params))
     return out
 
 
-def _nodes(c, value, reg, materials, dynamics, broken):
+def _nodes(c, value, reg, materials, dynamics, broken, fields=()):
     """Node configs, parents before children; ``broken``: materials and dynamics with problems
     (a node using one is not built by the geometry check)."""
     out = []
@@ -258,7 +299,7 @@ def _nodes(c, value, reg, materials, dynamics, broken):
                   if spec.form == "bond" and spec.table}
     used = set()
     if value is not None:
-        _node_list(c, value, ("nodes",), "", reg, materials, dynamics, components, out, broken, True, used)
+        _node_list(c, value, ("nodes",), "", reg, materials, dynamics, components, out, broken, True, used, fields)
     for name in dynamics:
         spec = reg.get("dynamic", name)
         if spec.form == "bond" and spec.table and spec.table not in used:
@@ -268,7 +309,7 @@ def _nodes(c, value, reg, materials, dynamics, broken):
     return out
 
 
-def _node_list(c, items, path, parent, reg, materials, dynamics, components, out, broken, parent_ok, used):
+def _node_list(c, items, path, parent, reg, materials, dynamics, components, out, broken, parent_ok, used, fields):
     seen = set()
     for i, body in enumerate(items):
         npath = path + (i,)
@@ -291,9 +332,10 @@ def _node_list(c, items, path, parent, reg, materials, dynamics, components, out
                   f"{', '.join(reg.names('generator'))}" + did_you_mean(kind, reg.names("generator")))
         gen_params = gen.params if gen else ()
         extra = tuple(p.name for p in gen_params) + tuple(components)
-        core_names = {p.name for p in NODE}
+        core_params = NODE + fields
+        core_names = {p.name for p in core_params}
         core = c.params({k: v for k, v in body.items() if k in core_names or k not in extra},
-                        NODE, npath, where, extra=extra if gen else tuple(body))
+                        core_params, npath, where, extra=extra if gen else tuple(body))
         params = c.params({k: v for k, v in body.items() if k not in core_names and k in extra},
                           gen_params, npath, where, extra=tuple(body)) if gen else {}
         mat = core.get("material")
@@ -326,11 +368,12 @@ def _node_list(c, items, path, parent, reg, materials, dynamics, components, out
         ok = (parent_ok and len(c.problems) == before and gen is not None and mat not in broken[0]
               and not any(components[t].name in broken[1] for t in comps))
         node = NodeConfig(where, kind, mat, core.get("fixed"), core.get("velocity"), core.get("velocity_sigma"),
-                          transform, params, comps, parent or None, c.marked.mark(npath), npath, ok)
+                          transform, params, comps, parent or None, c.marked.mark(npath), npath, ok,
+                          {f.name: core[f.name] for f in fields if core.get(f.name) is not None})
         out.append(node)
         if core.get("children"):
             _node_list(c, core["children"], npath + ("children",), where, reg, materials, dynamics, components,
-                       out, broken, ok, used)
+                       out, broken, ok, used, fields)
 
 
 def _with_default(p: Param, defaults: dict) -> Param:

@@ -2,6 +2,8 @@
 import numpy as np
 from numba import njit, prange
 
+from fisxkit.errors import ParamError
+
 
 @njit(parallel=True, cache=True)
 def _walls(pos, vel, inv_mass, lo, hi):
@@ -20,11 +22,15 @@ def _walls(pos, vel, inv_mass, lo, hi):
 
 
 class Walls:
-    def __init__(self, params):
+    @staticmethod
+    def check(params, materials):
+        if any(hi <= lo for lo, hi in zip(params["min"], params["max"])):
+            raise ParamError("max", f"max must exceed min on every axis, got min {list(params['min'])} "
+                                    f"and max {list(params['max'])}")
+
+    def __init__(self, params, ctx):
         self.lo = np.asarray(params["min"], dtype=np.float64)
         self.hi = np.asarray(params["max"], dtype=np.float64)
-        if np.any(self.hi <= self.lo):
-            raise ValueError(f"max must exceed min on every axis, got min {self.lo.tolist()} and max {self.hi.tolist()}")
 
     def __call__(self, ctx):
         s = ctx.state

@@ -1,0 +1,25 @@
+"""Pair heat exchange: q_A = g_AB (T_B - T_A) within d < 2 (r_A + r_B), g_AB = (g_A + g_B)/2.
+
+The paper's T = i (B_tcp / A_tcp) ((A_ter + B_ter)/2) (B_r - A_r) reads the radii where the
+temperatures are meant, and its capacity ratio does not conserve Σ c T when capacities differ.
+Here the pair moves heat (W), antisymmetric in A and B; ``advance`` turns it into temperature:
+T_A += dt q_A / c_A (explicit), so Σ c T changes by dt Σ q = 0 up to round-off.
+"""
+
+
+def constants(params):
+    return {"hold_fixed": 1.0 if params["hold_fixed"] else 0.0}
+
+
+def reach(radius_i, radius_j):
+    return 2.0 * (radius_i + radius_j)
+
+
+def pair(temperature_i, temperature_j, conductance_i, conductance_j):
+    return 0.5 * (conductance_i + conductance_j) * (temperature_j - temperature_i)
+
+
+def advance(dt, temperature, heat, heat_capacity, inv_mass, hold_fixed):
+    if inv_mass == 0.0 and hold_fixed > 0.0:
+        return temperature
+    return temperature + dt * heat / heat_capacity
