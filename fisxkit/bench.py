@@ -1,29 +1,50 @@
-"""``fisxkit bench``: the fluid-box workload (shared/bench/FLUID-BOX.md) as a scene.
+"""``fisxkit bench``: throughput workloads on the fluid-box lattice (shared/bench/FLUID-BOX.md).
 
 N = n³ particles (radius 0.5, mass 1) on a cubic lattice of spacing 0.9 with jitter
-U(-0.05, 0.05), velocities Normal(0, 0.1), ``default_rng(12345)``; repulsion k (2r - d) for
-d < 2r, k = 100 (restitution 1: no dashpot); pair damping c = 0.5 within h = 2.0; gravity;
-walls at the box; semi-implicit Euler with dt = 1e-3. Reported: particle-steps per second
-over the timed steps (compilation and 10 warm-up steps excluded) and mean neighbours within h.
+U(-0.05, 0.05), velocities Normal(0, 0.1), ``default_rng(12345)``, gravity, walls at the box,
+semi-implicit Euler with dt = 1e-3. Workloads:
+
+* ``fluid-box``: the yardstick itself: repulsion k (2r - d) for d < 2r, k = 100 (restitution 1:
+  no dashpot) and pair damping c = 0.5 within h = 2.0: one phase;
+* ``fluid``: repulsion, attraction (h = 2.0) and viscosity: two phases (density, then forces);
+* ``fluid-thermal``: ``fluid`` plus thermal coupling in the same traversals.
+
+Reported: particle-steps per second over the timed steps (compilation and 10 warm-up steps
+excluded), the mean number of neighbours within 2.0 at the start, and where the time went.
 """
 from __future__ import annotations
 
 import time
 
-import numpy as np
+from .timing import table as timing_table
 
 SPACING = 0.9
+WORKLOADS = {
+    "fluid-box": ("{radius: 0.5, mass: 1.0}",
+                  "  repulsion: {stiffness: 100.0, restitution: 1.0}\n"
+                  "  pair-damping: {damping: 0.5, range: 2.0}"),
+    "fluid": ("{radius: 0.5, mass: 1.0, viscosity: 0.5}",
+              "  repulsion: {stiffness: 100.0, restitution: 1.0}\n"
+              "  attraction: {range: 2.0, stiffness: 2.0, rest_density: 3.8}\n"
+              "  viscosity: {}"),
+    "fluid-thermal": ("{radius: 0.5, mass: 1.0, viscosity: 0.5, heat_capacity: 1.0, conductance: 0.1}",
+                      "  repulsion: {stiffness: 100.0, restitution: 1.0}\n"
+                      "  attraction: {range: 2.0, stiffness: 2.0, rest_density: 3.8}\n"
+                      "  viscosity: {}\n"
+                      "  thermal: {}"),
+}
 
 
-def fluid_box_yaml(n: int, backend: str = "single-scope", threads: int = 0) -> str:
+def box_yaml(n: int, workload: str = "fluid-box", threads: int = 0) -> str:
     side = n * SPACING
+    material, dynamics = WORKLOADS[workload]
     return f"""
-scene: {{name: fluid-box-{n}, seed: 12345}}
+scene: {{name: {workload}-{n}, seed: 12345}}
 time: {{frames: 1, frame_time: 1.0}}
 integrator: {{step: fixed, dt: 1.0e-3, max_move: 10.0}}
-backend: {{type: {backend}, threads: {threads}}}
+backend: {{type: single-scope, threads: {threads}}}
 materials:
-  fluid: {{radius: 0.5, mass: 1.0}}
+  fluid: {material}
 nodes:
   - name: box
     kind: block
@@ -34,17 +55,16 @@ nodes:
     velocity_sigma: 0.1
     transform: {{translate: [{side / 2}, {side / 2}, {side / 2}]}}
 dynamics:
-  repulsion: {{stiffness: 100.0, restitution: 1.0}}
-  pair-damping: {{damping: 0.5, range: 2.0}}
+{dynamics}
   gravity: {{g: [0, 0, -9.81]}}
 controllers:
   - {{type: walls, min: [0, 0, 0], max: [{side}, {side}, {side}]}}
 """
 
 
-def fluid_box(n: int, threads: int = 0):
+def fluid_box(n: int, threads: int = 0, workload: str = "fluid-box"):
     from .simulation import from_text
-    return from_text(fluid_box_yaml(n, threads=threads), f"<fluid-box n={n}>")
+    return from_text(box_yaml(n, workload, threads), f"<{workload} n={n}>")
 
 
 def mean_neighbours(pos, h=2.0) -> float:
@@ -54,14 +74,15 @@ def mean_neighbours(pos, h=2.0) -> float:
     return 2.0 * len(a) / len(pos)
 
 
-def measure(n: int, steps: int = 200, threads: int = 0, repeat: int = 2, warmup: int = 10) -> dict:
-    sim = fluid_box(n, threads)
+def measure(n: int, steps: int = 200, threads: int = 0, repeat: int = 2, warmup: int = 10,
+            workload: str = "fluid-box") -> dict:
+    sim = fluid_box(n, threads, workload)
     neighbours = mean_neighbours(sim.positions)
     for _ in range(warmup):
         sim.step()
+    sim.timings.clear()
     best = float("inf")
     for _ in range(repeat):
-        sim.backend.timings.clear()
         t0 = time.perf_counter()
         for _ in range(steps):
             sim.step()
@@ -69,7 +90,7 @@ def measure(n: int, steps: int = 200, threads: int = 0, repeat: int = 2, warmup:
     N = sim.state.n
     return {"n": n, "particles": N, "steps": steps, "threads": sim.backend.threads, "seconds": best,
             "particle_steps_per_second": N * steps / best, "mean_neighbours": neighbours,
-            "timings": dict(sim.backend.timings)}
+            "timings": dict(sim.timings)}
 
 
 # careful hand-written numba cell list, float64, 2 threads, measured on this machine kind
@@ -78,13 +99,23 @@ PEER_HAND_NUMBA = {8000: 2.16e6, 32768: 1.80e6, 125000: 1.84e6}
 
 
 def main(args) -> int:
-    print(f"{'N':>8} {'threads':>7} {'Mpart-steps/s':>14} {'neighbours':>10} {'vs hand numba':>13}")
-    for n in args.n:
-        r = measure(n, args.steps, args.threads, args.repeat)
-        peer = PEER_HAND_NUMBA.get(r["particles"])
-        ratio = f"{r['particle_steps_per_second'] / peer:>12.2f}x" if peer else f"{'-':>13}"
-        print(f"{r['particles']:>8} {r['threads']:>7} {r['particle_steps_per_second'] / 1e6:>14.3f} "
-              f"{r['mean_neighbours']:>10.1f} {ratio}")
-        total = sum(r["timings"].values())
-        print("         " + ", ".join(f"{k} {v / total:.0%}" for k, v in r["timings"].items()))
+    results = {}
+    for workload in args.workload:
+        print(f"workload {workload}")
+        print(f"{'N':>8} {'threads':>7} {'Mpart-steps/s':>14} {'neighbours':>10} {'vs hand numba':>13}")
+        for n in args.n:
+            r = results[workload, n] = measure(n, args.steps, args.threads, args.repeat, workload=workload)
+            _report(r, workload, args)
+    if ("fluid", args.n[-1]) in results and ("fluid-thermal", args.n[-1]) in results:
+        a, b = results["fluid", args.n[-1]], results["fluid-thermal", args.n[-1]]
+        extra = a["particle_steps_per_second"] / b["particle_steps_per_second"] - 1
+        print(f"thermal adds {extra:.1%} to the time per step of fluid at N = {a['particles']}")
     return 0
+
+
+def _report(r, workload, args):
+    peer = PEER_HAND_NUMBA.get(r["particles"]) if workload == "fluid-box" else None
+    ratio = f"{r['particle_steps_per_second'] / peer:>12.2f}x" if peer else f"{'-':>13}"
+    print(f"{r['particles']:>8} {r['threads']:>7} {r['particle_steps_per_second'] / 1e6:>14.3f} "
+          f"{r['mean_neighbours']:>10.1f} {ratio}")
+    print(timing_table(r["timings"], r["steps"] * args.repeat, r["particles"]), end="\n\n")

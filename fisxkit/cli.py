@@ -95,11 +95,14 @@ def parser():
     k = sub.add_parser("kernel", help="print the fused kernel source generated for a scene")
     k.add_argument("scene")
     k.set_defaults(fn=_cmd_kernel)
-    b = sub.add_parser("bench", help="fluid-box throughput in particle-steps per second")
+    b = sub.add_parser("bench", help="throughput of the fluid-box workloads in particle-steps per second")
     b.add_argument("--n", type=int, nargs="+", default=[50], help="particles per box edge (N = n^3)")
     b.add_argument("--steps", type=int, default=200)
     b.add_argument("--threads", type=int, default=0, help="0: all cores")
     b.add_argument("--repeat", type=int, default=2, help="timed passes; the best is reported")
+    b.add_argument("--workload", nargs="+", default=["fluid-box"], choices=["fluid-box", "fluid", "fluid-thermal"],
+                   help="fluid-box: the yardstick; fluid: repulsion + attraction + viscosity (two phases); "
+                        "fluid-thermal: fluid plus thermal")
     b.set_defaults(fn=_cmd_bench)
     return p
 

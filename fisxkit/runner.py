@@ -26,6 +26,7 @@ import numpy as np
 from .errors import SimulationFailure
 from .output.checkpoint import restore, write_checkpoint
 from .output.vtp import atomic_write_text, write_pvd, write_vtp
+from .timing import table as timing_table
 
 
 def default_out(config) -> Path:
@@ -47,6 +48,7 @@ class Runner:
         self.frames_written = []
         self.rows = []
         self.start_frame = 0
+        self.start_step = 0
 
     # -- diagnostics ---------------------------------------------------------------
     def columns(self):
@@ -104,6 +106,7 @@ class Runner:
             self._write_diagnostics()
             write_checkpoint(self.out / "checkpoint.npz", self.sim)
         self.start_frame = self.sim.state.frame
+        self.start_step = self.sim.state.step
 
     def _reload_history(self, frame):
         path = self.out / "diagnostics.csv"
@@ -126,11 +129,13 @@ class Runner:
             while sim.state.frame < frames:
                 t0 = time.perf_counter()
                 sim.advance_frame()
-                self.rows.append(self.row(time.perf_counter() - t0))
+                t1 = time.perf_counter()
+                self.rows.append(self.row(t1 - t0))
                 self.write_frame()
                 self._write_diagnostics()
                 if sim.state.frame % cfg["checkpoint_every"] == 0 or sim.state.frame == frames:
                     write_checkpoint(self.out / "checkpoint.npz", sim)
+                sim.timings.tick("output (frames, diagnostics, checkpoint)", t1)
                 if self.progress:
                     self.progress.update(sim, frames, time.perf_counter() - t_start, sim.state.step - steps0)
         except SimulationFailure as exc:
@@ -167,7 +172,8 @@ class Runner:
             "totals": {"frames": sim.state.frame, "frames_this_run": sim.state.frame - self.start_frame,
                        "steps": sim.state.step, "steps_this_run": steps, "time": sim.state.time,
                        "particles": sim.state.n, "wall_seconds": wall, "particle_steps_per_second": pps},
-            "timings": dict(sim.backend.timings),
+            "timings": {k: {"seconds": v, "ms_per_step": 1e3 * v / steps if steps else None}
+                        for k, v in sim.timings.items()},
         }
         atomic_write_text(self.out / "run.json", json.dumps(record, indent=2) + "\n")
 
@@ -176,14 +182,23 @@ class Runner:
         s = sim.state
         lines = [f"{sim.config.scene['name']}: {s.frame} frames, t = {s.time:.6g} s, {s.step} steps, "
                  f"{s.n} particles -> {self.out}"]
-        free = ~s.fixed
-        if free.any():
-            lo, hi = s.position[free].min(axis=0), s.position[free].max(axis=0)
-            com = (s.mass[free, None] * s.position[free]).sum(axis=0) / s.mass[free].sum()
-            lines.append(f"  free particles: centre of mass ({com[0]:.4g}, {com[1]:.4g}, {com[2]:.4g}) m, "
-                         f"bounds z {lo[2]:.4g} .. {hi[2]:.4g} m, kinetic energy {sim.kinetic_energy():.4g} J")
-        if sim.backend.timings:
-            total = sum(sim.backend.timings.values())
-            parts = ", ".join(f"{k} {v / total:.0%}" for k, v in sim.backend.timings.items())
-            lines.append(f"  force time: {parts}")
+        lines.append(f"  kinetic energy {sim.kinetic_energy():.6g} J, momentum "
+                     f"({', '.join(f'{p:.4g}' for p in sim.momentum())}) kg m/s")
+        for index, path in enumerate(sim.model.node_paths):
+            mine = (s.node == index) & ~s.fixed
+            if not mine.any():
+                continue
+            p = s.position[mine]
+            com = (s.mass[mine, None] * p).sum(axis=0) / s.mass[mine].sum()
+            lo, hi = p.min(axis=0), p.max(axis=0)
+            text = (f"  {path}: {mine.sum()} particles, centre ({com[0]:.3g}, {com[1]:.3g}, {com[2]:.3g}) m, "
+                    f"spanning x {lo[0]:.3g}..{hi[0]:.3g}, y {lo[1]:.3g}..{hi[1]:.3g}, z {lo[2]:.3g}..{hi[2]:.3g} m")
+            if "temperature" in s.arrays:
+                t = s.temperature[mine]
+                text += f", temperature {t.mean():.4g} K ({t.min():.4g}..{t.max():.4g})"
+            lines.append(text)
+        steps = s.step - self.start_step
+        if sim.timings and steps:
+            lines.append(f"\nwhere the time went ({steps} steps this run):")
+            lines.append(timing_table(sim.timings, steps, s.n))
         return "\n".join(lines)

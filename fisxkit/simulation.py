@@ -74,6 +74,7 @@ class Simulation:
         bspec = self.registry.get("backend", config.backend["type"])
         self.backend = load(bspec.kernel, bspec)(self.model, self.state, config.backend)
         self.stepper = make_step_controller(config.integrator, config.time["frame_time"])
+        self.timings = self.backend.timings  # one table for the whole step
         self.ctx = Context(self)
         self.controllers = {p: [] for p in POINTS}
         for name, params in config.controllers:
@@ -89,8 +90,11 @@ class Simulation:
 
     # -- stepping -------------------------------------------------------------------
     def _run_controllers(self, point):
-        for ctl in self.controllers[point]:
-            ctl(self.ctx)
+        if self.controllers[point]:
+            t0 = _time.perf_counter()
+            for ctl in self.controllers[point]:
+                ctl(self.ctx)
+            self.timings.tick("controllers", t0)
 
     def step(self, remaining=math.inf) -> float:
         """One step of at most ``remaining`` seconds; returns the step taken."""
@@ -98,6 +102,7 @@ class Simulation:
         self._run_controllers("start-of-step")
         self.backend.forces(s)
         self._run_controllers("after-forces")
+        t0 = _time.perf_counter()
         dt = self.stepper.choose(s, remaining)
         if dt < self.stepper.dt_min and dt < remaining:
             raise SimulationFailure(self._message(f"the fisx step collapsed to {dt:.3g} s (below dt_min "
@@ -106,6 +111,7 @@ class Simulation:
         if bad or worst > self.max_move:
             self._fail(dt, bad)
         integrate.semi_implicit_euler(s.position, s.velocity, s.force, s.inv_mass, dt)
+        self.timings.tick("step size, check, integrate", t0)
         self.backend.advance(s, dt)
         self.ctx.dt = dt
         self._run_controllers("end-of-step")

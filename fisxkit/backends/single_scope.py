@@ -10,6 +10,7 @@ import numpy as np
 
 from .. import fusion
 from ..errors import PluginError
+from ..timing import Timings
 from .cells import CellList
 
 
@@ -26,7 +27,9 @@ class SingleScope:
         self.plan = fusion.plan(model, state)
         self.kernels = fusion.compile_module(self.plan, model.tables)
         self.cells = CellList(state.n)
-        self.timings: dict[str, float] = {}
+        self.timings = Timings()
+        self.labels = {p: f"pairs, phase {p} ({', '.join(t.bound.spec.name for t in terms)})"
+                       for p, terms in self.plan.phases.items()}
         self.accumulators = sorted({o.name for d in model.dynamics for o in d.spec.all_outputs()} | {"force"})
         self._sorted = {}
         self._buffers = {}
@@ -58,21 +61,17 @@ class SingleScope:
             r = max(r, float(t.bound.module.reach(**args)))
         return r
 
-    def _tick(self, key, t0):
-        now = time.perf_counter()
-        self.timings[key] = self.timings.get(key, 0.0) + now - t0
-        return now
-
     def forces(self, state):
         t0 = time.perf_counter()
         for name in self.accumulators:
             state.arrays[name].fill(0.0)
+        t0 = self.timings.tick("zero accumulators", t0)
         n = state.n
         k = self.kernels
         if self.plan.phases and n:
             rc = self.reach(state)
             self.cells.build(state.position, rc)
-            t0 = self._tick("cells", t0)
+            t0 = self.timings.tick("cell list", t0)
             c = self.cells
             for phase, terms in self.plan.phases.items():
                 gather = getattr(k, f"GATHER_phase{phase}")
@@ -87,24 +86,26 @@ class SingleScope:
                 for name in self.accumulators:
                     env[name] = state.arrays[name]
                 self._call(f"phase{phase}", env, terms)
-                t0 = self._tick(f"phase {phase}", t0)
+                t0 = self.timings.tick(self.labels[phase], t0)
         for t in self.plan.bonds:
             start, other, row = self._bonds[t.key]
             table = self.model.tables[t.bound.spec.table]
             env = dict(n=n, bond_start=start, bond_other=other, bond_row=row, **self.params,
                        **state.arrays, **{f"t_{c}": table[c] for c in table})
             self._call(f"bond{t.key}", env, [t])
-            t0 = self._tick(t.bound.spec.name, t0)
+            t0 = self.timings.tick(f"bonds ({t.bound.spec.name})", t0)
         if self.plan.bodies:
             env = dict(n=n, **self.params, **state.arrays, **{f"f_{f}": a for f, a in state.arrays.items()})
             self._call("bodies", env, self.plan.bodies)
-            self._tick("bodies", t0)
+            self.timings.tick(f"body forces ({', '.join(t.bound.spec.name for t in self.plan.bodies)})", t0)
 
     def advance(self, state, dt):
         """After the step: per-particle updates of advanced fields (temperature from heat)."""
+        t0 = time.perf_counter()
         for t in self.plan.advances:
             env = dict(n=state.n, dt=dt, **self.params, **{f"f_{f}": a for f, a in state.arrays.items()})
             self._call(f"advance{t.key}", env, [t])
+            t0 = self.timings.tick(f"advance ({t.bound.spec.name})", t0)
 
     def _call(self, name, env, terms):
         """Run generated kernel ``name`` with arguments from ``env``; a compile error names the
