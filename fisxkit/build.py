@@ -63,6 +63,21 @@ def field_values(defaults, node, material) -> dict:
             for name, value in defaults.items()}
 
 
+def mesh_edges(made):
+    """Unique edges (local indices) of a generator's faces and cylinders, or None."""
+    parts = []
+    if made.get("faces") is not None and len(made["faces"]):
+        f = np.asarray(made["faces"], dtype=np.int64)
+        parts.append(np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]]))
+    if made.get("cylinders") is not None and len(made["cylinders"]):
+        parts.append(np.asarray(made["cylinders"], dtype=np.int64))
+    if not parts:
+        return None
+    e = np.sort(np.concatenate(parts), axis=1)
+    e = e[e[:, 0] != e[:, 1]]
+    return np.unique(e, axis=0)
+
+
 def make_particles(config, registry, rng, modules=None):
     """Run every node's generator and topology builders (numpy only).
 
@@ -127,7 +142,7 @@ def make_particles(config, registry, rng, modules=None):
         fixed = gen.fixed if node.fixed is None else node.fixed
         for table, cparams in node.components.items():
             try:
-                built = modules[table].build_table(pos, made.get("lattice"), radius, cparams)
+                built = modules[table].build_table(pos, made.get("lattice"), radius, cparams, mesh_edges(made))
             except ParamError as exc:
                 problem(node, (table, exc.key), f"{node.path} ({table})", exc.key, str(exc))
                 continue
@@ -137,6 +152,13 @@ def make_particles(config, registry, rng, modules=None):
             built["a"] = built["a"] + offset
             built["b"] = built["b"] + offset
             topology.setdefault(table, []).append(built)
+        for table, columns in (("faces", ("a", "b", "c")), ("cylinders", ("a", "b"))):
+            cells = made.get(table)
+            if cells is not None and len(cells):
+                cells = np.asarray(cells, dtype=np.int64).reshape(-1, len(columns)) + offset
+                part = {col: cells[:, k] for k, col in enumerate(columns)}
+                part["node"] = np.full(len(cells), node_index, dtype=np.int64)
+                topology.setdefault(table, []).append(part)
         chunk = dict(position=pos, velocity=vel, radius=radius, mass=mass,
                      fixed=np.full(n, fixed), material=np.full(n, materials.index(node.material)),
                      node=np.full(n, node_index))

@@ -72,11 +72,16 @@ class Plan:
     """What the scene's dynamics need: pair phases, bond loops, one body loop."""
 
     phases: dict  # phase number -> [Term]
+    shadows: dict  # phase number -> {"faces" | "cylinders" | "cylinder_pairs": dynamic index}
     bonds: list  # [Term]
     bodies: list  # [Term]
     advances: list  # [Term]: per-particle updates after the step (temperature)
     fields: dict  # field name -> shape, for every state field
     params: dict  # term index -> [(constant name, width)]
+    dynamics: list = field(default_factory=list)  # the model's BoundDynamics
+
+    def shadow_params(self, index) -> dict:
+        return self.dynamics[index].params
 
     def outputs(self, terms):
         """Output descriptors of ``terms`` in first-seen order, merged by name."""
@@ -113,12 +118,17 @@ def param_array(constants) -> np.ndarray:
 
 def plan(model, state) -> Plan:
     fields = {name: arr.shape[1:] for name, arr in state.arrays.items()}
-    phases, bonds, bodies, advances, params = {}, [], [], [], {}
+    fields["geom_node"] = ()  # backend-provided: node of the geometry a particle is a vertex of
+    phases, bonds, bodies, advances, params, shadows = {}, [], [], [], {}, {}
     for index, bound in enumerate(model.dynamics):
         spec, module = bound.spec, bound.module
         known = set(bound.constants)
         table = model.tables.get(spec.table, {}) if spec.form == "bond" else {}
         params[index] = _flatten_constants(spec, bound.constants)
+        if spec.form == "shadow":
+            kind = "cylinder_pairs" if spec.name == "cylinder-cylinder" else spec.table
+            shadows.setdefault(spec.phase, {})[kind] = index
+            continue
         for number, stage in enumerate(spec.all_stages()):
             fn = getattr(module, stage.function, None)
             if fn is None:
@@ -161,7 +171,16 @@ def plan(model, state) -> Plan:
                     raise PluginError(f"dynamic {spec.name!r}: advance() needs {a!r}, which is no particle "
                                       f"field or constant of the plugin")
             advances.append(Term(index, f"{index}_a", bound, None, args))
-    return Plan(dict(sorted(phases.items())), bonds, bodies, advances, fields, params)
+    for phase, kinds in shadows.items():
+        names = ", ".join(model.dynamics[i].spec.name for i in kinds.values())
+        acting = [t for t in phases.get(phase, []) if t.bound.spec.shadows]
+        if not acting:
+            raise PluginError(f"{names}: no dynamic of phase {phase} acts through shadow particles; declare "
+                              f"one that does (repulsion, viscosity, thermal, pair-damping)")
+        if not all(o.reaction in ("opposite", "equal") for t in phases[phase] for o in t.outputs):
+            raise PluginError(f"{names}: every dynamic of phase {phase} must have a reaction rule to feed "
+                              f"shadow contacts back to the vertices")
+    return Plan(dict(sorted(phases.items())), shadows, bonds, bodies, advances, fields, params, list(model.dynamics))
 
 
 def plan_scalar(fields, name) -> bool:
@@ -290,8 +309,23 @@ def _phase_source(w, plan, phase):
     state_args = list(gathered)
     out_args = [o.name for o in outputs]
     buf_args = [f"buf_{o.name}" for o in outputs] if half else []
-    p_args = list(dict.fromkeys(f"P{t.index}" for t in terms))
-    sig = ["n", "nchunks", "order", "scell", "cell_start", "nx", "ny", "nz", "rc2"] + sorted_args + p_args + buf_args + out_args
+    kinds = plan.shadows.get(phase, {})
+    sterms = [t for t in terms if t.bound.spec.shadows]
+    geometry = bool(plan.shadows)  # vertex particles meet other nodes' particles only through shadows
+    if geometry:
+        for f in ("node", "geom_node"):
+            if f not in gathered:
+                gathered.append(f)
+                sorted_args.append(f"s_{f}")
+                state_args.append(f)
+    p_args = list(dict.fromkeys([f"P{t.index}" for t in terms] + [f"P{i}" for i in kinds.values()]))
+    shadow_args = ["rank"] if kinds else []
+    if "faces" in kinds:
+        shadow_args += ["tri", "tri_node", "fc_start", "fc_items", "fv_start", "fv_items"]
+    if "cylinders" in kinds or "cylinder_pairs" in kinds:
+        shadow_args += ["seg", "seg_node", "sc_start", "sc_items", "sc_ranges", "sv_start", "sv_items"]
+    sig = (["n", "nchunks", "order", "scell", "cell_start", "nx", "ny", "nz", "rc2"] + sorted_args + p_args +
+           shadow_args + buf_args + out_args)
     w(0, f"ARGS_phase{phase} = {tuple(sig)!r}")
     w(0, f"GATHER_phase{phase} = {tuple(state_args)!r}")
     w(0, f"HALF_phase{phase} = {half!r}")
@@ -316,6 +350,8 @@ def _phase_source(w, plan, phase):
     j_lines, j_vars = _side_vars(plan, reads, "j", "_j")
     side = {**i_vars, **j_vars}
     _unpack_params(w, 1, plan, terms)
+    for kind, index in kinds.items():
+        w(1, f"self_{kind} = P{index}[0] > 0.0")
     if half:
         w(1, "for k in prange(nchunks):")
         w(2, "lo = k * n // nchunks")
@@ -330,6 +366,9 @@ def _phase_source(w, plan, phase):
     w(d, "yi = s_position[i, 1]")
     w(d, "zi = s_position[i, 2]")
     w(d, "id_i_ = s_id[i]")
+    if geometry:
+        w(d, "node_i_ = s_node[i]")
+        w(d, "geom_i_ = s_geom_node[i] >= 0")
     if "velocity" in gathered:
         w(d, "vix = s_velocity[i, 0]")
         w(d, "viy = s_velocity[i, 1]")
@@ -365,6 +404,9 @@ def _phase_source(w, plan, phase):
     w(dd, "d2 = dx * dx + dy * dy + dz * dz")
     w(dd, "if d2 >= rc2:")
     w(dd + 1, "continue")
+    if geometry:
+        w(dd, "if (geom_i_ or s_geom_node[j] >= 0) and node_i_ != s_node[j]:")
+        w(dd + 1, "continue  # a geometry vertex: the pair meets through the shadow instead")
     _emit_pair_geometry(w, dd, need, "j", "id_i_ < s_id[j]")
     for line in j_lines:
         w(dd, line)
@@ -376,6 +418,10 @@ def _phase_source(w, plan, phase):
                 sign = "-=" if o.reaction == "opposite" else "+="
                 idx = f"k, j" + (f", {comp[1:]}" if comp else "")
                 w(dd, f"buf_{o.name}[{idx}] {sign} p_{o.name}{comp}")
+    if "faces" in kinds:
+        _emit_shadow(w, d, plan, sterms, outputs, "faces", need)
+    if "cylinders" in kinds:
+        _emit_shadow(w, d, plan, sterms, outputs, "cylinders", need)
     for o in outputs:
         for comp in _components(o.shape):
             if half:
@@ -384,6 +430,8 @@ def _phase_source(w, plan, phase):
             else:
                 idx = "order[i]" + (f", {comp[1:]}" if comp else "")
                 w(d, f"{o.name}[{idx}] += a_{o.name}{comp}")
+    if "cylinder_pairs" in kinds:
+        _emit_cylinder_pairs(w, plan, sterms, outputs, need)
     if half:
         w(1, "for s in prange(n):")
         w(2, "o = order[s]")
@@ -397,6 +445,148 @@ def _phase_source(w, plan, phase):
                 w(2, f"{o.name}[o{sub}] += acc")
     w(0)
     w(0)
+
+
+def _interpolated(plan, fields, suffix, ranks, weights):
+    """Lines setting ``<field><suffix>`` on a shadow: the vertex values weighted, except the
+    inverse mass, sum w² / m (the effective inverse mass of a point of the simplex)."""
+    lines = []
+    for f in fields:
+        def mix(sub=""):
+            return " + ".join(f"{wt}{' * ' + wt if f == 'inv_mass' else ''} * s_{f}[{r}{sub}]"
+                              for r, wt in zip(ranks, weights))
+        shape = plan.fields[f]
+        if shape == ():
+            lines.append(f"{f}{suffix} = {mix()}")
+        else:
+            lines.append(f"{f}{suffix} = ({', '.join(mix(f', {k}') for k in range(shape[0]))})")
+    return lines
+
+
+def _emit_contact(w, d, plan, sterms, outputs, need, i_ranks, i_weights, j_ranks, j_weights, reads, fallback):
+    """Geometry, fields, terms and scatter for one shadow contact; dx, dy, dz, d2 are set."""
+    w(d, "d = np.sqrt(d2)")
+    w(d, "if d > 0.0:")
+    w(d + 1, "inv_d = 1.0 / d")
+    w(d + 1, "ux = dx * inv_d")
+    w(d + 1, "uy = dy * inv_d")
+    w(d + 1, "uz = dz * inv_d")
+    w(d, "else:")
+    w(d + 1, f"ux, uy, uz = {fallback}")
+    if need & DV:
+        for k, c in enumerate("xyz"):
+            vi = f"vi{c}" if i_ranks is None else " + ".join(f"{wt} * s_velocity[{r}, {k}]" for r, wt in zip(i_ranks, i_weights))
+            vj = " + ".join(f"{wt} * s_velocity[{r}, {k}]" for r, wt in zip(j_ranks, j_weights))
+            w(d, f"dv{c} = ({vi}) - ({vj})")
+        w(d, "vn = dvx * ux + dvy * uy + dvz * uz")
+    if i_ranks is not None:
+        for line in _interpolated(plan, reads, "_i", i_ranks, i_weights):
+            w(d, line)
+    for line in _interpolated(plan, reads, "_j", j_ranks, j_weights):
+        w(d, line)
+    side = {f"{f}{s}": f"{f}{s}" for f in reads for s in ("_i", "_j")}
+    _emit_terms(w, d, sterms, outputs, side, guard=True)
+    for o in outputs:
+        for comp in _components(o.shape):
+            sub = f", {comp[1:]}" if comp else ""
+            same = "+=" if o.reaction == "equal" else "-="
+            if i_ranks is None:
+                w(d, f"a_{o.name}{comp} += p_{o.name}{comp}")
+            else:
+                for r, wt in zip(i_ranks, i_weights):
+                    w(d, f"buf_{o.name}[k, {r}{sub}] += {wt} * p_{o.name}{comp}")
+            for r, wt in zip(j_ranks, j_weights):
+                w(d, f"buf_{o.name}[k, {r}{sub}] {same} {wt} * p_{o.name}{comp}")
+
+
+def _emit_shadow(w, d, plan, sterms, outputs, kind, need):
+    """Inside particle i's loop: contacts with the faces (or cylinders) listed in its cell."""
+    reads = _field_reads(plan, sterms)
+    faces = kind == "faces"
+    start, items, verts = ("fc_start", "fc_items", "tri") if faces else ("sc_start", "sc_items", "seg")
+    w(d, "oi = order[i]")
+    w(d, f"for e in range({start}[c], {start}[c + 1]):")
+    d += 1
+    w(d, f"f = {items}[e]")
+    names = ["va", "vb", "vc"] if faces else ["va", "vb"]
+    for k, v in enumerate(names):
+        w(d, f"{v} = {verts}[f, {k}]")
+    w(d, f"if {' or '.join(f'{v} == oi' for v in names)}:")
+    w(d + 1, "continue")
+    w(d, f"if not self_{kind} and {verts}_node[f] == node_i_:")
+    w(d + 1, "continue")
+    ranks = ["ra", "rb", "rc_"] if faces else ["ra", "rb"]
+    for r, v in zip(ranks, names):
+        w(d, f"{r} = rank[{v}]")
+    coords = ", ".join(f"s_position[{r}, {k}]" for r in ranks for k in range(3))
+    if faces:
+        w(d, f"px, py, pz, wa, wb, wc, region = _tri(xi, yi, zi, {coords})")
+        weights = ["wa", "wb", "wc"]
+    else:
+        w(d, f"px, py, pz, tt, region = _seg(xi, yi, zi, {coords})")
+        w(d, "wa = 1.0 - tt")
+        weights = ["wa", "tt"]
+    w(d, "dx = xi - px")
+    w(d, "dy = yi - py")
+    w(d, "dz = zi - pz")
+    w(d, "d2 = dx * dx + dy * dy + dz * dz")
+    w(d, "if d2 >= rc2:")
+    w(d + 1, "continue")
+    if faces:
+        w(d, "if not _face_counts(f, region, xi, yi, zi, px, py, pz, tri, fv_start, fv_items, s_position, rank):")
+        fallback = f"_normal({coords})"
+    else:
+        w(d, "if not _seg_counts(f, region, xi, yi, zi, px, py, pz, seg, sv_start, sv_items, s_position, rank):")
+        fallback = "(1.0, 0.0, 0.0)"
+    w(d + 1, "continue")
+    _emit_contact(w, d, plan, sterms, outputs, need, None, None, ranks, weights, reads, fallback)
+
+
+def _emit_cylinder_pairs(w, plan, sterms, outputs, need):
+    """After the particle loop: every pair of cylinders whose grown boxes share a cell, once
+    (in the cell of the larger of their lower corners)."""
+    reads = _field_reads(plan, sterms)
+    w(1, "m = seg.shape[0]")
+    w(1, "for k in prange(nchunks):")
+    w(2, "for A in range(k * m // nchunks, (k + 1) * m // nchunks):")
+    d = 3
+    w(d, "a0 = seg[A, 0]")
+    w(d, "a1 = seg[A, 1]")
+    w(d, "ra0 = rank[a0]")
+    w(d, "ra1 = rank[a1]")
+    w(d, "for z in range(sc_ranges[A, 4], sc_ranges[A, 5] + 1):")
+    w(d + 1, "for y in range(sc_ranges[A, 2], sc_ranges[A, 3] + 1):")
+    w(d + 2, "for x in range(sc_ranges[A, 0], sc_ranges[A, 1] + 1):")
+    d += 3
+    w(d, "cell = x + nx * (y + ny * z)")
+    w(d, "for e in range(sc_start[cell], sc_start[cell + 1]):")
+    d += 1
+    w(d, "B = sc_items[e]")
+    w(d, "if B <= A:")
+    w(d + 1, "continue")
+    w(d, "b0 = seg[B, 0]")
+    w(d, "b1 = seg[B, 1]")
+    w(d, "if b0 == a0 or b0 == a1 or b1 == a0 or b1 == a1:")
+    w(d + 1, "continue")
+    w(d, "if not self_cylinder_pairs and seg_node[A] == seg_node[B]:")
+    w(d + 1, "continue")
+    w(d, "if (max(sc_ranges[A, 0], sc_ranges[B, 0]) != x or max(sc_ranges[A, 2], sc_ranges[B, 2]) != y"
+         " or max(sc_ranges[A, 4], sc_ranges[B, 4]) != z):")
+    w(d + 1, "continue  # this pair is handled in another cell")
+    w(d, "rb0 = rank[b0]")
+    w(d, "rb1 = rank[b1]")
+    args = ", ".join(f"s_position[{r}, {k}]" for r in ("ra0", "ra1", "rb0", "rb1") for k in range(3))
+    w(d, f"ss, tt = _segseg({args})")
+    w(d, "ws = 1.0 - ss")
+    w(d, "wt = 1.0 - tt")
+    for k, c in enumerate("xyz"):
+        w(d, f"d{c} = (ws * s_position[ra0, {k}] + ss * s_position[ra1, {k}]) - "
+             f"(wt * s_position[rb0, {k}] + tt * s_position[rb1, {k}])")
+    w(d, "d2 = dx * dx + dy * dy + dz * dz")
+    w(d, "if d2 >= rc2:")
+    w(d + 1, "continue")
+    _emit_contact(w, d, plan, sterms, outputs, need, ["ra0", "ra1"], ["ws", "ss"], ["rb0", "rb1"], ["wt", "tt"],
+                  reads, "(1.0, 0.0, 0.0)")
 
 
 def _bond_source(w, plan, t, tables):
@@ -510,17 +700,29 @@ def generate(plan: Plan, tables) -> str:
     w(0, "import numpy as np")
     w(0, "from numba import njit, prange")
     w(0)
+    w(0)
+    w(0, "def _jit(fn):")
+    w(1, "return fn if hasattr(fn, 'py_func') else njit(fastmath=True)(fn)  # plain plugin functions are jitted here")
+    w(0)
+    w(0)
     terms = [t for ts in plan.phases.values() for t in ts] + plan.bonds + plan.bodies
+    if plan.shadows:
+        kernel = next(plan.dynamics[i].spec.kernel for kinds in plan.shadows.values() for i in kinds.values())
+        for fn, alias in (("closest_on_triangle", "_tri"), ("closest_on_segment", "_seg"),
+                          ("closest_between_segments", "_segseg"), ("face_counts", "_face_counts"),
+                          ("segment_counts", "_seg_counts"), ("normal", "_normal")):
+            w(0, f"from {kernel} import {fn} as _py{alias}")
+            w(0, f"{alias} = _jit(_py{alias})")
     for t in plan.advances:
         w(0, f"from {t.bound.spec.kernel} import advance as _py_adv{t.key}")
-        w(0, f"_adv{t.key} = njit(fastmath=True)(_py_adv{t.key})")
+        w(0, f"_adv{t.key} = _jit(_py_adv{t.key})")
     for t in sorted(terms, key=lambda t: t.key):
         module = t.bound.spec.kernel
         w(0, f"from {module} import {t.stage.function} as _py_f{t.key}")
-        w(0, f"_f{t.key} = njit(fastmath=True)(_py_f{t.key})")
+        w(0, f"_f{t.key} = _jit(_py_f{t.key})")
         if t.bound.spec.form == "pair":
             w(0, f"from {module} import {t.stage.reach} as _py_reach{t.key}")
-            w(0, f"_reach{t.key} = njit(fastmath=True)(_py_reach{t.key})")
+            w(0, f"_reach{t.key} = _jit(_py_reach{t.key})")
     w(0)
     w(0, f"_HALF = np.array({HALF_STENCIL!r}, dtype=np.int64)")
     full = [(x, y, z) for z in (-1, 0, 1) for y in (-1, 0, 1) for x in (-1, 0, 1)]
@@ -541,7 +743,8 @@ def _source_hash(source: str, plan: Plan) -> str:
     h = hashlib.sha256(source.encode())
     h.update(numba.__version__.encode())
     modules = {t.bound.spec.kernel for ts in plan.phases.values() for t in ts} | \
-        {t.bound.spec.kernel for t in plan.bonds + plan.bodies + plan.advances}
+        {t.bound.spec.kernel for t in plan.bonds + plan.bodies + plan.advances} | \
+        {plan.dynamics[i].spec.kernel for kinds in plan.shadows.values() for i in kinds.values()}
     for name in sorted(modules):
         h.update(Path(inspect.getfile(sys.modules[name])).read_bytes())
     return h.hexdigest()[:20]

@@ -74,16 +74,21 @@ class Runner:
         atomic_write_text(self.out / "diagnostics.csv", buf.getvalue())
 
     # -- frames ----------------------------------------------------------------------
-    def _lines(self):
-        t = self.sim.model.tables.get("binders")
-        return None if t is None else np.stack([t["a"], t["b"]], axis=1)
+    def _cells(self) -> dict:
+        """Binders, cylinders and faces as index arrays for the .vtp writer."""
+        tables = self.sim.model.tables
+        out = {}
+        for name, key, cols in (("binders", "binders", "ab"), ("cylinders", "cylinders", "ab"), ("faces", "faces", "abc")):
+            if name in tables:
+                out[key] = np.stack([tables[name][c] for c in cols], axis=1)
+        return out
 
     def write_frame(self):
         s = self.sim.state
         cfg = self.sim.config.output
         if cfg["vtp"] and s.frame % cfg["every"] == 0:
             name = f"frames/frame_{s.frame:05d}.vtp"
-            write_vtp(self.out / name, s, self._lines())
+            write_vtp(self.out / name, s, **self._cells())
             self.frames_written = [(t, f) for t, f in self.frames_written if f != name] + [(s.time, name)]
             write_pvd(self.out / "series.pvd", self.frames_written)
 
@@ -141,7 +146,7 @@ class Runner:
         except SimulationFailure as exc:
             status, message = "failed", str(exc)
             write_checkpoint(self.out / "failure.npz", sim, {"failure": message})
-            write_vtp(self.out / "failure.vtp", sim.state, self._lines())
+            write_vtp(self.out / "failure.vtp", sim.state, **self._cells())
             raise
         except KeyboardInterrupt:
             status, message = "interrupted", "interrupted by the user; resume with --resume"

@@ -109,7 +109,8 @@ class DynamicSpec(PluginSpec):
 
     ``form``: ``"pair"`` (neighbour traversal; kernel module defines ``pair`` and ``reach``),
     ``"bond"`` (topology table; kernel defines ``bond``), ``"body"`` (per particle; kernel
-    defines ``body``). ``phase`` orders pair traversals: every pair dynamic of one phase runs
+    defines ``body``), ``"shadow"`` (faces, cylinders: geometry through which the phase's pair
+    dynamics marked ``shadows`` act on particles). ``phase`` orders pair traversals: every pair dynamic of one phase runs
     in one fused loop. ``outputs`` are the accumulators it adds to. ``fields`` are allocated
     only when a scene declares the dynamic; materials and nodes may set their values.
     """
@@ -122,6 +123,7 @@ class DynamicSpec(PluginSpec):
     table: str = ""  # topology table a bond dynamic iterates (e.g. "binders")
     component: tuple = ()  # node-level parameters (under the key ``table``) that build the table
     advances: tuple = ()  # fields its kernel's advance() updates after each step (temperature)
+    shadows: bool = False  # a pair dynamic that also acts between particles and shadow particles
 
     def all_stages(self) -> tuple:
         if self.form != "pair":

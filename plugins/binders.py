@@ -13,9 +13,9 @@ def fisxkit_plugins():
         doc="F_A = -(k s + c ds/dt) u with s = d - R; R is the length at creation unless given.",
         params=(_K, _C),
         component=(
-            Param("connect", "choice", "within", choices=("within", "lattice", "pairs"),
+            Param("connect", "choice", "within", choices=("within", "lattice", "edges", "pairs"),
                   doc="within: every pair closer than distance; lattice: grid neighbours of a cubic "
-                      "block; pairs: the listed index pairs"),
+                      "block; edges: the edges of the node's faces and cylinders; pairs: the listed index pairs"),
             Param("distance", "float", None, "m", "within: connect pairs closer than this "
                   "(default 3 x the mean particle radius)", min=0, open_min=True),
             Param("diagonals", "bool", True, doc="lattice: also connect face and body diagonals (shear stiffness)"),

@@ -9,9 +9,15 @@ _PACKING = Param("packing", "choice", "cubic", choices=("cubic", "hex"),
 _JITTER = Param("jitter", "float", 0.0, "m", "add U(-jitter, jitter) to each coordinate", min=0)
 
 
+_SIZE = Param("size", "vec3", unit="m", doc="extent along x, y, z")
+_MESH_SPACING = Param("spacing", "float", None, "m", "distance between vertices; default twice the material radius",
+                      min=0, open_min=True)
+
+
 @hookimpl
 def fisxkit_plugins():
     kernel = "fisxkit_plugins.kernels.geometry"
+    stock = "fisxkit_plugins.kernels.stock"
     return [
         GeneratorSpec(
             name="particles", kernel=f"{kernel}:particles",
@@ -19,7 +25,9 @@ def fisxkit_plugins():
             params=(Param("points", "list", doc="positions [[x, y, z], ...] in the node frame (m)"),
                     Param("velocities", "list", None, doc="one [vx, vy, vz] per point (m/s)"),
                     Param("radii", "list", None, doc="one radius per point (m); default the material's"),
-                    Param("masses", "list", None, doc="one mass per point (kg); default from the material"))),
+                    Param("masses", "list", None, doc="one mass per point (kg); default from the material"),
+                    Param("faces", "list", None, doc="triangles [[a, b, c], ...] of point indices (for the face dynamic)"),
+                    Param("cylinders", "list", None, doc="segments [[a, b], ...] of point indices (for cylinder dynamics)"))),
         GeneratorSpec(
             name="block", kernel=f"{kernel}:block",
             doc="A lattice filling a box, sphere (ellipsoid) or cylinder that spans `size`, centred on the node.",
@@ -35,4 +43,48 @@ def fisxkit_plugins():
         GeneratorSpec(
             name="group", kernel=f"{kernel}:group", makes_particles=False,
             doc="No particles: a transform shared by its children."),
+        GeneratorSpec(name="box", kernel=f"{stock}:box", fixed=True, params=(_SIZE, _MESH_SPACING),
+                      doc="A closed box surface of faces (vertices are particles), centred on the node."),
+        GeneratorSpec(name="tray", kernel=f"{stock}:tray", fixed=True, params=(_SIZE, _MESH_SPACING),
+                      doc="An open-topped box of faces: floor at z = 0, walls up to size[2]."),
+        GeneratorSpec(
+            name="funnel", kernel=f"{stock}:funnel", fixed=True,
+            doc="A frustum of faces open at both ends, axis z, from bottom_radius at z = 0 to top_radius "
+                "at z = height.",
+            params=(Param("bottom_radius", "float", unit="m", min=0, open_min=True),
+                    Param("top_radius", "float", unit="m", min=0, open_min=True),
+                    Param("height", "float", unit="m", min=0, open_min=True), _MESH_SPACING)),
+        GeneratorSpec(
+            name="terrain", kernel=f"{stock}:terrain", fixed=True,
+            doc="A heightfield of faces over size x, y: height times a named function on [-1, 1]^2 "
+                "(l-membrane: the L-shaped membrane's first eigenmode, the MATLAB logo; peaks; bowl; "
+                "flat) or a grayscale image.",
+            params=(Param("size", "vec3", unit="m", doc="extent along x and y (z unused)"),
+                    Param("height", "float", 1.0, "m", "height of the function's maximum"),
+                    Param("function", "choice", "l-membrane", choices=("l-membrane", "peaks", "bowl", "flat")),
+                    Param("image", "path", None, doc="grayscale PNG (or .npy array) of heights; overrides function"),
+                    _MESH_SPACING)),
+        GeneratorSpec(
+            name="blanket", kernel=f"{stock}:blanket",
+            doc="A flat grid of particles in the node's xy plane linked by faces and cylinders; hold its "
+                "shape with binders: {connect: edges}.",
+            params=(Param("size", "vec3", unit="m", doc="extent along x and y (z unused)"), _MESH_SPACING,
+                    Param("faces", "bool", True, doc="make the grid's triangles faces"),
+                    Param("cylinders", "bool", True, doc="make the grid's edges cylinders"))),
+        GeneratorSpec(
+            name="chain", kernel=f"{stock}:chain",
+            doc="A rope of cylinders along x from the node origin; hold it with binders: {connect: edges}.",
+            params=(Param("links", "int", min=1, doc="number of cylinders"), _MESH_SPACING)),
+        GeneratorSpec(
+            name="mesh", kernel=f"{stock}:mesh", fixed=True,
+            doc="A mesh file (OBJ, STL, PLY, OFF, GLB via trimesh): vertices become particles, triangles "
+                "faces, edges cylinders if asked; a closed mesh makes a container.",
+            params=(Param("file", "path", doc="mesh file, relative to the working folder"),
+                    Param("scale", "float", 1.0, min=0, open_min=True),
+                    Param("cylinders", "bool", False, doc="also make every mesh edge a cylinder"))),
+        GeneratorSpec(
+            name="winged", kernel=f"{stock}:winged",
+            doc="A procedural winged model (body, two swept wings, tail fin) of faces, nose at +x, for the "
+                "paper's flight scenes; hold it with binders: {connect: edges}.",
+            params=(Param("length", "float", 1.0, "m", "nose to tail", min=0, open_min=True), _MESH_SPACING)),
     ]

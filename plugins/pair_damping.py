@@ -6,7 +6,7 @@ from fisxkit.spec import DynamicSpec, Param
 @hookimpl
 def fisxkit_plugins():
     return [DynamicSpec(
-        name="pair-damping", form="pair", phase=1, kernel="fisxkit_plugins.kernels.pair_damping",
+        name="pair-damping", form="pair", phase=1, shadows=True, kernel="fisxkit_plugins.kernels.pair_damping",
         doc="F_A = -c ((v_A - v_B)·u) (1 - d/h) u for d < h: damps relative normal motion, conserves momentum.",
         params=(
             Param("damping", "float", 0.5, "N s/m", "damping coefficient c", min=0),

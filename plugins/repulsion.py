@@ -6,7 +6,7 @@ from fisxkit.spec import DynamicSpec, Param
 @hookimpl
 def fisxkit_plugins():
     return [DynamicSpec(
-        name="repulsion", form="pair", phase=1, kernel="fisxkit_plugins.kernels.repulsion",
+        name="repulsion", form="pair", phase=1, shadows=True, kernel="fisxkit_plugins.kernels.repulsion",
         doc="Penalty on the overlap r_A + r_B - d (linear or Hertzian) plus a normal dashpot set by a "
             "restitution coefficient (exact for the linear law).",
         params=(

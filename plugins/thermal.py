@@ -6,7 +6,7 @@ from fisxkit.spec import DynamicSpec, FieldSpec, Output, Param
 @hookimpl
 def fisxkit_plugins():
     return [DynamicSpec(
-        name="thermal", form="pair", phase=1, kernel="fisxkit_plugins.kernels.thermal",
+        name="thermal", form="pair", phase=1, shadows=True, kernel="fisxkit_plugins.kernels.thermal",
         doc="Within d < 2 (r_A + r_B) heat flows at q = g (T_B - T_A), g = (g_A + g_B)/2; "
             "dT_A/dt = q / c_A, dT_B/dt = -q / c_B, so sum c T is conserved. Fixed particles keep "
             "their temperature when hold_fixed is true (heaters, cold substrates).",

@@ -46,14 +46,16 @@ def _bounds(pos):
 
 
 class CellList:
-    """Rebuilt every step: ``order[s]`` is the state index of sorted particle ``s``; particles of
-    cell ``c`` are ``cell_start[c]:cell_start[c+1]`` in sorted order."""
+    """Rebuilt every step: ``order[s]`` is the state index of sorted particle ``s`` (``rank`` the
+    inverse); particles of cell ``c`` are ``cell_start[c]:cell_start[c+1]`` in sorted order."""
 
     def __init__(self, n):
         self.cell = np.empty(n, np.int64)
         self.order = np.empty(n, np.int64)
         self.scell = np.empty(n, np.int64)
+        self.rank = np.empty(n, np.int64)  # sorted position of each state index
         self.cell_start = np.zeros(2, np.int64)
+        self.origin = np.zeros(3)
         self.dims = (1, 1, 1)
         self.size = 1.0
 
@@ -71,4 +73,63 @@ class CellList:
             self.cell_start = np.zeros(ncells + 1, np.int64)
         _bin(pos, lo[0], lo[1], lo[2], 1.0 / size, dims[0], dims[1], dims[2], self.cell)
         _counting_sort(self.cell, ncells, self.cell_start, self.order, self.scell)
-        self.dims, self.size = dims, size
+        self.rank[self.order] = np.arange(n)
+        self.dims, self.size, self.origin = dims, size, lo
+
+
+@njit(cache=True)
+def _box_cells(lo, hi, ox, oy, oz, inv_cell, nx, ny, nz):
+    """Cell index ranges [x0, x1] x [y0, y1] x [z0, z1] of every box, clipped to the grid."""
+    m = lo.shape[0]
+    r = np.empty((m, 6), np.int64)
+    for f in range(m):
+        r[f, 0] = min(max(int((lo[f, 0] - ox) * inv_cell), 0), nx - 1)
+        r[f, 1] = min(max(int((hi[f, 0] - ox) * inv_cell), 0), nx - 1)
+        r[f, 2] = min(max(int((lo[f, 1] - oy) * inv_cell), 0), ny - 1)
+        r[f, 3] = min(max(int((hi[f, 1] - oy) * inv_cell), 0), ny - 1)
+        r[f, 4] = min(max(int((lo[f, 2] - oz) * inv_cell), 0), nz - 1)
+        r[f, 5] = min(max(int((hi[f, 2] - oz) * inv_cell), 0), nz - 1)
+    return r
+
+
+@njit(cache=True)
+def _bin_boxes(r, nx, ny, ncells):
+    start = np.zeros(ncells + 1, np.int64)
+    for f in range(r.shape[0]):
+        for z in range(r[f, 4], r[f, 5] + 1):
+            for y in range(r[f, 2], r[f, 3] + 1):
+                for x in range(r[f, 0], r[f, 1] + 1):
+                    start[x + nx * (y + ny * z) + 1] += 1
+    for c in range(ncells):
+        start[c + 1] += start[c]
+    items = np.empty(start[ncells], np.int64)
+    cursor = start[:-1].copy()
+    for f in range(r.shape[0]):
+        for z in range(r[f, 4], r[f, 5] + 1):
+            for y in range(r[f, 2], r[f, 3] + 1):
+                for x in range(r[f, 0], r[f, 1] + 1):
+                    c = x + nx * (y + ny * z)
+                    items[cursor[c]] = f
+                    cursor[c] += 1
+    return start, items
+
+
+def bin_boxes(cells: "CellList", lo, hi):
+    """Every box (faces, segments: their vertex bounds grown by the reach) listed in each cell it
+    overlaps: (cell_start, items, cell ranges); items in increasing box order per cell."""
+    nx, ny, nz = cells.dims
+    ranges = _box_cells(lo, hi, cells.origin[0], cells.origin[1], cells.origin[2], 1.0 / cells.size, nx, ny, nz)
+    start, items = _bin_boxes(ranges, nx, ny, nx * ny * nz)
+    return start, items, ranges
+
+
+def vertex_lists(cells, n):
+    """CSR of the cells (faces or segments, rows of particle indices) that use each particle:
+    (start, items), items in increasing cell order."""
+    cells = np.asarray(cells, dtype=np.int64)
+    owner = cells.ravel()
+    item = np.repeat(np.arange(len(cells)), cells.shape[1])
+    order = np.argsort(owner, kind="stable")
+    start = np.zeros(n + 1, np.int64)
+    np.add.at(start, owner + 1, 1)
+    return np.cumsum(start), item[order].astype(np.int64)

@@ -11,7 +11,7 @@ import numpy as np
 from .. import fusion
 from ..errors import PluginError
 from ..timing import Timings
-from .cells import CellList
+from .cells import CellList, bin_boxes, vertex_lists
 
 
 class SingleScope:
@@ -31,22 +31,55 @@ class SingleScope:
         self.labels = {p: f"pairs, phase {p} ({', '.join(t.bound.spec.name for t in terms)})"
                        for p, terms in self.plan.phases.items()}
         self.accumulators = sorted({o.name for d in model.dynamics for o in d.spec.all_outputs()} | {"force"})
+        self._bonds = {t.key: _bond_csr(model.tables[t.bound.spec.table], state.n) for t in self.plan.bonds}
+        self._shadow = {}  # static shadow geometry: vertex tables and vertex -> cells lists
+        kinds = {k for ks in self.plan.shadows.values() for k in ks}
+        self.static = {}  # per-particle arrays the kernels read that are not state fields
+        if kinds:
+            geom = np.full(state.n, -1, np.int64)  # node of the geometry a particle is a vertex of
+            active = {"faces": "faces" in kinds, "cylinders": bool(kinds & {"cylinders", "cylinder_pairs"})}
+            for table, cols in (("faces", "abc"), ("cylinders", "ab")):
+                if active[table] and table in model.tables:
+                    for col in cols:
+                        geom[model.tables[table][col]] = model.tables[table]["node"]
+            self.static["geom_node"] = geom
+        if "faces" in kinds:
+            t = model.tables["faces"]
+            tri = np.stack([t["a"], t["b"], t["c"]], axis=1)
+            fv_start, fv_items = vertex_lists(tri, state.n)
+            self._shadow.update(tri=tri, tri_node=t["node"], fv_start=fv_start, fv_items=fv_items)
+        if kinds & {"cylinders", "cylinder_pairs"}:
+            t = model.tables["cylinders"]
+            seg = np.stack([t["a"], t["b"]], axis=1)
+            sv_start, sv_items = vertex_lists(seg, state.n)
+            self._shadow.update(seg=seg, seg_node=t["node"], sv_start=sv_start, sv_items=sv_items)
         self._sorted = {}
         self._buffers = {}
         for phase, terms in self.plan.phases.items():
             for f in getattr(self.kernels, f"GATHER_phase{phase}"):
-                arr = state.arrays[f]
+                arr = self.static[f] if f in self.static else state.arrays[f]
                 self._sorted.setdefault(f, np.empty_like(arr))
             if getattr(self.kernels, f"HALF_phase{phase}"):
                 for o in self.plan.outputs(terms):
                     shape = (self.nchunks, state.n) + tuple(o.shape)
                     self._buffers.setdefault(o.name, np.zeros(shape))
-        self._bonds = {t.key: _bond_csr(model.tables[t.bound.spec.table], state.n) for t in self.plan.bonds}
         self.update_params()
 
     def update_params(self):
         """Re-read every dynamic's constants (after a controller changed them)."""
         self.params = {f"P{i}": fusion.param_array(d.constants) for i, d in enumerate(self.model.dynamics)}
+
+    def _bin_shadows(self, pos, rc) -> dict:
+        """Faces and cylinders binned into the cells their vertex boxes (grown by the reach) touch."""
+        if not self._shadow:
+            return {}
+        out = dict(self._shadow, rank=self.cells.rank)
+        for key, verts, prefix in (("tri", "tri", "fc"), ("seg", "seg", "sc")):
+            if key in self._shadow:
+                corners = pos[self._shadow[verts]]
+                start, items, ranges = bin_boxes(self.cells, corners.min(axis=1) - rc, corners.max(axis=1) + rc)
+                out.update({f"{prefix}_start": start, f"{prefix}_items": items, f"{prefix}_ranges": ranges})
+        return out
 
     def reach(self, state) -> float:
         """Largest interaction distance of any pair dynamic for the current radii."""
@@ -71,16 +104,18 @@ class SingleScope:
         if self.plan.phases and n:
             rc = self.reach(state)
             self.cells.build(state.position, rc)
+            shadow = self._bin_shadows(state.position, rc)
             t0 = self.timings.tick("cell list", t0)
             c = self.cells
             for phase, terms in self.plan.phases.items():
                 gather = getattr(k, f"GATHER_phase{phase}")
-                getattr(k, f"gather_phase{phase}")(c.order, *(state.arrays[f] for f in gather),
+                getattr(k, f"gather_phase{phase}")(c.order, *(self.static.get(f, state.arrays.get(f)) for f in gather),
                                                     *(self._sorted[f] for f in gather))
                 env = dict(n=n, nchunks=self.nchunks, order=c.order, scell=c.scell, cell_start=c.cell_start,
                            nx=c.dims[0], ny=c.dims[1], nz=c.dims[2], rc2=rc * rc, **self.params)
                 for f in gather:
                     env[f"s_{f}"] = self._sorted[f]
+                env.update(shadow)
                 for name, buf in self._buffers.items():
                     env[f"buf_{name}"] = buf
                 for name in self.accumulators:

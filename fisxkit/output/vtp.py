@@ -1,7 +1,9 @@
 """VTK XML PolyData (.vtp) and ParaView collection (.pvd) files, written without VTK.
 
 Points carry every state field as point data (binary, base64, little endian); each particle
-is a vertex cell; topology tables with columns ``a``, ``b`` (binders) are line cells.
+is a vertex cell, binders and cylinders are line cells, faces are polygon cells. The cell
+array ``cell_kind`` tells them apart (0 particle, 1 binder, 2 cylinder, 3 face), so ParaView's
+Threshold filter can show each on its own.
 """
 from __future__ import annotations
 
@@ -27,22 +29,35 @@ def _array(name, values, ncomp=None):
             f'format="binary">{payload}</DataArray>')
 
 
-def write_vtp(path, state, lines=None, time=None):
-    """Write the particles of ``state`` (and ``lines``: an (m, 2) index array) to ``path``."""
+CELL_KINDS = {"particle": 0, "binder": 1, "cylinder": 2, "face": 3}
+
+
+def write_vtp(path, state, binders=None, cylinders=None, faces=None, time=None):
+    """Write the particles of ``state`` with binder and cylinder lines ((m, 2) index arrays) and
+    face triangles ((m, 3)) to ``path``."""
     n = state.n
-    lines = np.zeros((0, 2), np.int64) if lines is None else np.asarray(lines, np.int64)
+    empty2 = np.zeros((0, 2), np.int64)
+    binders = empty2 if binders is None else np.asarray(binders, np.int64)
+    cylinders = empty2 if cylinders is None else np.asarray(cylinders, np.int64)
+    lines = np.concatenate([binders, cylinders])
+    faces = np.zeros((0, 3), np.int64) if faces is None else np.asarray(faces, np.int64)
+    kinds = np.concatenate([np.zeros(n), np.full(len(binders), 1), np.full(len(cylinders), 2),
+                            np.full(len(faces), 3)]).astype(np.uint8)
     point_data = "".join(_array(name, arr) for name, arr in state.arrays.items() if name not in SKIP_FIELDS)
     field_data = f"<FieldData>{_array('TimeValue', np.array([time or state.time]))}</FieldData>"
     verts = (_array("connectivity", np.arange(n, dtype=np.int64)) + _array("offsets", np.arange(1, n + 1, dtype=np.int64)))
     line_cells = (_array("connectivity", lines.ravel()) + _array("offsets", np.arange(2, 2 * len(lines) + 1, 2, dtype=np.int64)))
+    poly_cells = (_array("connectivity", faces.ravel()) + _array("offsets", np.arange(3, 3 * len(faces) + 1, 3, dtype=np.int64)))
     xml = (
         '<?xml version="1.0"?>\n'
         '<VTKFile type="PolyData" version="1.0" byte_order="LittleEndian" header_type="UInt64">\n'
         f"<PolyData>{field_data}\n"
-        f'<Piece NumberOfPoints="{n}" NumberOfVerts="{n}" NumberOfLines="{len(lines)}" NumberOfStrips="0" NumberOfPolys="0">\n'
+        f'<Piece NumberOfPoints="{n}" NumberOfVerts="{n}" NumberOfLines="{len(lines)}" NumberOfStrips="0" '
+        f'NumberOfPolys="{len(faces)}">\n'
         f"<Points>{_array('Points', state.position)}</Points>\n"
         f'<PointData Scalars="radius" Vectors="velocity">{point_data}</PointData>\n'
-        f"<Verts>{verts}</Verts>\n<Lines>{line_cells}</Lines>\n"
+        f"<CellData Scalars=\"cell_kind\">{_array('cell_kind', kinds)}</CellData>\n"
+        f"<Verts>{verts}</Verts>\n<Lines>{line_cells}</Lines>\n<Polys>{poly_cells}</Polys>\n"
         "</Piece>\n</PolyData>\n</VTKFile>\n")
     atomic_write_text(path, xml)
 

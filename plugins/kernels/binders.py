@@ -21,8 +21,8 @@ _DIAGONAL_OFFSETS = [(1, 1, 0), (1, -1, 0), (1, 0, 1), (1, 0, -1), (0, 1, 1), (0
                      (1, 1, 1), (1, 1, -1), (1, -1, 1), (1, -1, -1)]
 
 
-def build_table(positions, lattice, radius, params):
-    """Binders of one node (indices local to the node)."""
+def build_table(positions, lattice, radius, params, edges=None):
+    """Binders of one node (indices local to the node); ``edges``: the generator's mesh edges."""
     from fisxkit.errors import ParamError  # a complaint about one key, located at its line
 
     n = len(positions)
@@ -49,6 +49,11 @@ def build_table(positions, lattice, radius, params):
             a0, b0 = uniq[counts > 1][0]
             raise ParamError("pairs", f"pairs lists the binder between {a0} and {b0} more than once")
         a, b = ab[:, 0], ab[:, 1]
+    elif mode == "edges":
+        if edges is None or len(edges) == 0:
+            raise ParamError("connect", "connect: edges needs a node with mesh edges (faces or cylinders: "
+                             "a blanket, chain, mesh, box, ...); use connect: within")
+        a, b = np.asarray(edges, dtype=np.int64).T
     elif mode == "lattice":
         if lattice is None:
             raise ParamError("connect", "connect: lattice needs a node on a cubic lattice (a block or bed "

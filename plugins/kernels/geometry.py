@@ -92,7 +92,26 @@ def particles(params, material, rng):
             if width == 0 and np.any(values <= 0):
                 raise ParamError(key, f"every entry of {key} must be > 0")
             out[name] = values
+    for key, width in (("faces", 3), ("cylinders", 2)):
+        if params[key] is not None:
+            out[key] = index_rows(params[key], width, key, len(points))
     return out
+
+
+def index_rows(values, width, key, n):
+    """Rows of ``width`` distinct particle indices below ``n``, or a ParamError on ``key``."""
+    what = "[a, b, c] triples" if width == 3 else "[a, b] pairs"
+    if not isinstance(values, list) or not all(
+            isinstance(row, list) and len(row) == width and all(isinstance(i, int) and not isinstance(i, bool) for i in row)
+            for row in values):
+        raise ParamError(key, f"{key} must be a list of {what} of integer point indices")
+    rows = np.asarray(values, dtype=np.int64).reshape(-1, width)
+    bad = rows[(rows < 0) | (rows >= n)]
+    if len(bad):
+        raise ParamError(key, f"{key} name point {int(bad[0])}, but the node has points 0 to {n - 1}")
+    if any(len(set(row)) < width for row in rows.tolist()):
+        raise ParamError(key, f"each of the {key} must join {width} different points")
+    return rows
 
 
 def group(params, material, rng):

@@ -1,27 +1,29 @@
-"""Throughput of the fluid-box workload (shared/bench/FLUID-BOX.md), in particle-steps/s.
+"""Throughput of the fluid-box workloads (shared/bench/FLUID-BOX.md), in particle-steps/s.
 
 Run:  pytest tests/benchmarks -o addopts="" --benchmark-autosave
 (the default test run skips benchmarks). Compilation and 10 warm-up steps happen in setup,
-outside the timed region; each round times 200 steps. The figure is written to
-``extra_info`` with the mean neighbour count.
+outside the timed region; each round times 200 steps. ``extra_info`` records particle-steps
+per second, the mean neighbour count and the seconds of each part of the step.
 """
 import pytest
 
 from fisxkit.bench import fluid_box, mean_neighbours
 
 STEPS = 200
+CASES = [("fluid-box", 20), ("fluid-box", 32), ("fluid-box", 50), ("fluid", 50), ("fluid-thermal", 50)]
 
 
-@pytest.mark.parametrize("n", [20, 32, 50])
-def test_fluid_box(benchmark, n):
-    sims = {}
+@pytest.mark.parametrize("workload,n", CASES, ids=[f"{w}-{n}" for w, n in CASES])
+def test_throughput(benchmark, workload, n):
+    held = {}
 
     def setup():
-        sim = fluid_box(n, threads=2)
-        sims.setdefault("neighbours", mean_neighbours(sim.positions))
+        sim = fluid_box(n, threads=2, workload=workload)
+        held.setdefault("neighbours", mean_neighbours(sim.positions))
         for _ in range(10):
             sim.step()
-        sims["sim"] = sim
+        sim.timings.clear()
+        held["sim"] = sim
         return (sim,), {}
 
     def steps(sim):
@@ -29,9 +31,9 @@ def test_fluid_box(benchmark, n):
             sim.step()
 
     benchmark.pedantic(steps, setup=setup, rounds=3, iterations=1)
-    sim = sims["sim"]
-    best = benchmark.stats.stats.min
+    sim = held["sim"]
     benchmark.extra_info.update(particles=sim.state.n, threads=sim.backend.threads,
-                                mean_neighbours=sims["neighbours"],
-                                particle_steps_per_second=sim.state.n * STEPS / best)
+                                mean_neighbours=held["neighbours"],
+                                particle_steps_per_second=sim.state.n * STEPS / benchmark.stats.stats.min,
+                                seconds_by_part=dict(sim.timings))
     assert sim.kinetic_energy() > 0  # the workload ran and stayed finite

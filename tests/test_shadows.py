@@ -1,0 +1,246 @@
+"""Shadow particles: closest points, contact ownership, momentum, no tunnelling."""
+import math
+
+import numpy as np
+import pytest
+
+from conftest import scene
+from fisxkit_plugins.kernels import shadows as sh
+
+RNG = np.random.default_rng(2024)
+
+
+def _triangles(count):
+    """Random triangles, a quarter of them degenerate (collinear, coincident vertices)."""
+    for k in range(count):
+        a, b, c = RNG.normal(size=(3, 3))
+        if k % 8 == 1:
+            c = a + 0.3 * (b - a)  # collinear
+        elif k % 8 == 2:
+            b = a.copy()  # two coincident vertices
+        elif k % 8 == 3:
+            b = a.copy()
+            c = a.copy()  # a point
+        yield a, b, c
+
+
+def test_closest_point_on_triangle_against_brute_force():
+    u, v = np.meshgrid(np.linspace(0, 1, 301), np.linspace(0, 1, 301))
+    keep = u + v <= 1 + 1e-12
+    u, v = u[keep], v[keep]
+    for a, b, c in _triangles(64):
+        samples = a + u[:, None] * (b - a) + v[:, None] * (c - a)
+        for p in RNG.normal(scale=1.5, size=(6, 3)):
+            x, y, z, wa, wb, wc, region = sh.closest_on_triangle(*p, *a, *b, *c)
+            q = np.array([x, y, z])
+            assert np.all(np.isfinite(q)) and 0 <= region <= 6
+            assert min(wa, wb, wc) >= -1e-12 and abs(wa + wb + wc - 1) < 1e-12
+            np.testing.assert_allclose(wa * a + wb * b + wc * c, q, atol=1e-12)
+            brute = np.min(np.linalg.norm(samples - p, axis=1))
+            ours = np.linalg.norm(q - p)
+            assert ours <= brute + 1e-12
+            assert brute - ours < 0.02 * (1 + np.ptp([a, b, c]))  # grid resolution
+
+
+def test_closest_point_on_segment_against_brute_force():
+    t = np.linspace(0, 1, 20001)
+    for k in range(100):
+        a, b = RNG.normal(size=(2, 3))
+        if k % 5 == 0:
+            b = a.copy()  # zero length
+        p = RNG.normal(scale=2, size=3)
+        x, y, z, s, region = sh.closest_on_segment(*p, *a, *b)
+        brute = np.min(np.linalg.norm(a + t[:, None] * (b - a) - p, axis=1))
+        assert np.isfinite([x, y, z, s]).all()
+        assert np.linalg.norm([x - p[0], y - p[1], z - p[2]]) <= brute + 1e-12
+
+
+def test_closest_points_between_segments_against_brute_force():
+    grid = np.linspace(0, 1, 401)
+    S, T = np.meshgrid(grid, grid)
+    for k in range(60):
+        p1, q1, p2, q2 = RNG.normal(size=(4, 3))
+        if k % 6 == 1:
+            q2 = p2 + 0.7 * (q1 - p1)  # parallel
+        elif k % 6 == 2:
+            q1 = p1.copy()  # zero length
+        elif k % 6 == 3:
+            q1, q2 = p1.copy(), p2.copy()  # both points
+        elif k % 6 == 4:
+            p2, q2 = p1 + 0.5 * (q1 - p1), q1 + 0.5 * (q1 - p1)  # collinear, overlapping
+        s, t = sh.closest_between_segments(*p1, *q1, *p2, *q2)
+        assert np.isfinite([s, t]).all() and 0 <= s <= 1 and 0 <= t <= 1
+        ours = np.linalg.norm((p1 + s * (q1 - p1)) - (p2 + t * (q2 - p2)))
+        pts1 = p1 + S.ravel()[:, None] * (q1 - p1)
+        pts2 = p2 + T.ravel()[:, None] * (q2 - p2)
+        brute = np.min(np.linalg.norm(pts1 - pts2, axis=1))
+        assert ours <= brute + 1e-12
+        assert brute - ours < 0.01 * (1 + np.linalg.norm(q1 - p1) + np.linalg.norm(q2 - p2))
+
+
+def _plate(faces, points, extra="", ball="[[0.1, 0.0, 0.3]]", v="[[0, 0, -10]]", dt=1e-4, fixed="true",
+           stiffness=1.0e5, e=1.0, frame=0.01, plate_mass=1.0):
+    return scene(f"""
+        scene: {{name: plate}}
+        time: {{frames: 10, frame_time: {frame}}}
+        integrator: {{step: fixed, dt: {dt}, max_move: 5.0}}
+        materials:
+          ball: {{radius: 0.05, mass: 1.0}}
+          plate: {{radius: 0.02, mass: {plate_mass}}}
+        nodes:
+          - {{name: plate, kind: particles, material: plate, fixed: {fixed}, points: {points}, faces: {faces}{extra}}}
+          - {{name: ball, kind: particles, material: ball, points: {ball}, velocities: {v}}}
+        dynamics:
+          repulsion: {{stiffness: {stiffness}, restitution: {e}}}
+          face: {{}}
+        """)
+
+
+TRI = "[[-1, -1, 0], [1, -1, 0], [0, 1.5, 0]]"
+
+
+def test_free_triangle_struck_by_a_particle_conserves_momentum():
+    sim = _plate("[[0, 1, 2]]", TRI, fixed="false", plate_mass=0.4, ball="[[0.3, -0.2, 0.2]]", v="[[0.5, 0, -3]]")
+    p0 = sim.momentum()
+    hit = False
+    for _ in range(2000):
+        sim.step()
+        f = sim.state.force
+        if np.abs(f[3]).max() > 0:
+            hit = True
+            # the three vertex forces sum to the shadow's force: minus the particle's
+            np.testing.assert_allclose(f[:3].sum(axis=0), -f[3], rtol=1e-12, atol=1e-12 * np.abs(f[3]).max())
+    assert hit
+    assert np.abs(sim.momentum() - p0).max() < 1e-12 * np.abs(p0).max()
+    assert sim.velocities[3, 2] > 0  # it bounced
+    assert sim.velocities[:3, 2].mean() < 0  # and pushed the triangle down
+
+
+@pytest.mark.parametrize("radii_per_frame", [0.5, 10, 100])
+@pytest.mark.parametrize("target", ["interior", "edge", "vertex"])
+def test_no_tunnelling_through_a_static_face(radii_per_frame, target):
+    """Fired at a fan of faces (interior, a shared edge, the shared vertex) at up to 100 radii
+    per frame, the particle bounces and never ends on the other side."""
+    r, frame = 0.05, 0.01
+    speed = radii_per_frame * r / frame
+    fan = "[[0, 0, 0], [1, 0, 0], [0, 1, 0], [-1, 0, 0], [0, -1, 0]]"
+    faces = "[[0, 1, 2], [0, 2, 3], [0, 3, 4], [0, 4, 1]]"
+    aim = {"interior": "[0.3, 0.2, 0.3]", "edge": "[0.4, 0.0, 0.3]", "vertex": "[0.0, 0.0, 0.3]"}[target]
+    k = max(1e5, 4 * speed ** 2 / r ** 2)  # stiff enough that the overlap stays below half a radius
+    dt = min(1e-4, 0.05 * math.sqrt(1.0 / k))
+    sim = _plate(faces, fan, ball=f"[{aim}]", v=f"[[0, 0, {-speed}]]", dt=dt, stiffness=k, frame=frame)
+    frames = math.ceil(2 * 0.3 / speed / frame) + 1  # there and back again
+    for _ in range(frames):
+        sim.advance_frame()
+        assert sim.positions[5, 2] > 0.0
+    assert sim.positions[5, 2] > r and sim.velocities[5, 2] > 0.9 * speed  # bounced back, elastic
+    np.testing.assert_allclose(sim.velocities[5, :2], 0.0, atol=1e-9 * speed)  # straight back: no double push
+
+
+def test_shared_edge_contact_counts_once():
+    """A particle resting on the shared edge of two coplanar faces feels the same force as on
+    the interior of one face."""
+    square = "[[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]]"
+    on_edge = _plate("[[0, 1, 2], [0, 2, 3]]", square, ball="[[0.5, 0.5, 0.04]]", v="[[0, 0, 0]]")
+    inside = _plate("[[0, 1, 2], [0, 2, 3]]", square, ball="[[0.7, 0.3, 0.04]]", v="[[0, 0, 0]]")
+    corner = _plate("[[0, 1, 2], [0, 2, 3]]", square, ball="[[0.0, 0.0, 0.04]]", v="[[0, 0, 0]]")
+    forces = []
+    for sim in (on_edge, inside, corner):
+        sim.backend.forces(sim.state)
+        forces.append(sim.state.force[4].copy())
+    np.testing.assert_allclose(forces[0], forces[1], rtol=1e-12)
+    np.testing.assert_allclose(forces[2], forces[1], rtol=1e-12)
+    assert forces[1][2] == pytest.approx(1e5 * (0.07 - 0.04))  # k (r_ball + r_shadow - d)
+
+
+def test_particle_slides_down_a_tilted_face_and_stays_above_it():
+    angle = math.radians(20)
+    c, s = math.cos(angle), math.sin(angle)
+    # a plane through the origin, tilted about y: normal (-sin, 0, cos)
+    pts = [[-2 * c, -2, -2 * s], [2 * c, -2, 2 * s], [2 * c, 2, 2 * s], [-2 * c, 2, -2 * s]]
+    n = np.array([-s, 0, c])
+    start = 0.0699 * n  # resting contact: r_ball + r_shadow = 0.07
+    sim = scene(f"""
+        scene: {{name: slope}}
+        integrator: {{step: fixed, dt: 1.0e-4}}
+        materials:
+          ball: {{radius: 0.05, mass: 1.0}}
+          plate: {{radius: 0.02, mass: 1.0}}
+        nodes:
+          - {{name: slope, kind: particles, material: plate, fixed: true, points: {pts}, faces: [[0, 1, 2], [0, 2, 3]]}}
+          - {{name: ball, kind: particles, material: ball, points: [{start.tolist()}]}}
+        dynamics:
+          repulsion: {{stiffness: 1.0e5, restitution: 0.1}}
+          face: {{}}
+          gravity: {{g: [0, 0, -9.81]}}
+        """)
+    t = 0.5
+    for _ in range(round(t / 1e-4)):
+        sim.step()
+        assert np.dot(sim.positions[4], n) > 0.05  # above the face
+    down = -np.array([c, 0, s])  # the down-slope direction
+    travelled = np.dot(sim.positions[4] - start, down)
+    assert travelled == pytest.approx(0.5 * 9.81 * s * t ** 2, rel=0.02)
+
+
+CHAIN = """
+scene: {{name: chain}}
+integrator: {{step: fixed, dt: 1.0e-4}}
+materials:
+  rod: {{radius: 0.03, mass: 1.0}}
+  ball: {{radius: 0.05, mass: 1.0}}
+nodes:
+  - {{name: rod, kind: particles, material: rod, fixed: {fixed}, points: [[-1, 0, 0], [0, 0, 0], [1, 0, 0]],
+     cylinders: [[0, 1], [1, 2]]}}
+  - {{name: ball, kind: particles, material: ball, points: [{ball}], velocities: [{v}]}}
+dynamics:
+  repulsion: {{stiffness: 1.0e5, restitution: 1.0}}
+  cylinder: {{}}
+"""
+
+
+def test_chain_joint_contact_counts_once():
+    forces = []
+    for ball in ("[0.0, 0.0, 0.07]", "[0.4, 0.0, 0.07]"):
+        sim = scene(CHAIN.format(fixed="true", ball=ball, v="[0, 0, 0]"))
+        sim.backend.forces(sim.state)
+        forces.append(sim.state.force[3].copy())
+    np.testing.assert_allclose(forces[0], forces[1], rtol=1e-12)
+    assert forces[0][2] == pytest.approx(1e5 * 0.01)
+
+
+def test_free_cylinder_struck_conserves_momentum_and_feeds_back_linearly():
+    sim = scene(CHAIN.format(fixed="false", ball="[0.5, 0.0, 0.3]", v="[0, 0, -2]"))
+    p0 = sim.momentum()
+    hit = False
+    for _ in range(3000):
+        sim.step()
+        f = sim.state.force
+        if np.abs(f[3]).max() > 0:
+            hit = True
+            np.testing.assert_allclose(f[:3].sum(axis=0), -f[3], rtol=1e-12, atol=1e-12 * np.abs(f[3]).max())
+    assert hit and sim.velocities[3, 2] > 0
+    assert np.abs(sim.momentum() - p0).max() < 1e-12 * np.abs(p0).max()
+
+
+def test_crossing_cylinders_collide_and_conserve_momentum():
+    sim = scene("""
+        scene: {name: cross}
+        integrator: {step: fixed, dt: 1.0e-4}
+        materials: {rod: {radius: 0.05, mass: 1.0}}
+        nodes:
+          - {name: a, kind: particles, material: rod, points: [[-1, 0, 0], [1, 0, 0]], cylinders: [[0, 1]],
+             velocities: [[0, 0, 1], [0, 0, 1]]}
+          - {name: b, kind: particles, material: rod, points: [[0.2, -1, 0.5], [0.2, 1, 0.5]], cylinders: [[0, 1]],
+             velocities: [[0, 0, -1], [0, 0, -1]]}
+        dynamics:
+          repulsion: {stiffness: 1.0e5, restitution: 1.0}
+          cylinder-cylinder: {}
+        """)
+    p0 = sim.momentum()
+    for _ in range(4000):
+        sim.step()
+    assert np.abs(sim.momentum() - p0).max() < 1e-12
+    assert sim.velocities[:2, 2].mean() < 0 < sim.velocities[2:, 2].mean()  # they bounced apart
+    ke = sim.kinetic_energy()
+    assert ke == pytest.approx(2.0, rel=0.02)  # elastic
