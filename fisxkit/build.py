@@ -45,14 +45,17 @@ def bind_dynamics(config, registry) -> list:
 
 
 def field_defaults(config, registry) -> dict:
-    """Settable plugin fields and their scene-wide default: the declared dynamic's parameter
-    of the same name, else the field descriptor's default."""
+    """Settable plugin fields and their scene-wide default: the owning dynamic's parameter of
+    the same name, else the field descriptor's default."""
     from .scene.schema import field_params
     out = {}
     for p in field_params(registry, config.dynamics):
-        out[p.name] = next((params[p.name] for params in config.dynamics.values() if p.name in params),
-                           next(f.default for n in config.dynamics for f in registry.get("dynamic", n).fields
-                                if f.name == p.name))
+        for name, params in config.dynamics.items():
+            spec = registry.get("dynamic", name)
+            f = next((f for f in spec.fields if f.name == p.name), None)
+            if f is not None:
+                out[p.name] = params.get(p.name, f.default)
+                break
     return out
 
 

@@ -319,11 +319,11 @@ def _phase_source(w, plan, phase):
                 sorted_args.append(f"s_{f}")
                 state_args.append(f)
     p_args = list(dict.fromkeys([f"P{t.index}" for t in terms] + [f"P{i}" for i in kinds.values()]))
-    shadow_args = ["rank"] if kinds else []
+    shadow_args = ["rank", "sh2"] if kinds else []  # sh2: squared reach of the shadow dynamics
     if "faces" in kinds:
-        shadow_args += ["tri", "tri_node", "fc_start", "fc_items", "fv_start", "fv_items"]
+        shadow_args += ["tri", "tri_node", "fc_start", "fc_items", "fc_lo", "fc_hi", "fv_start", "fv_items"]
     if "cylinders" in kinds or "cylinder_pairs" in kinds:
-        shadow_args += ["seg", "seg_node", "sc_start", "sc_items", "sc_ranges", "sv_start", "sv_items"]
+        shadow_args += ["seg", "seg_node", "sc_start", "sc_items", "sc_ranges", "sc_lo", "sc_hi", "sv_start", "sv_items"]
     sig = (["n", "nchunks", "order", "scell", "cell_start", "nx", "ny", "nz", "rc2"] + sorted_args + p_args +
            shadow_args + buf_args + out_args)
     w(0, f"ARGS_phase{phase} = {tuple(sig)!r}")
@@ -513,6 +513,10 @@ def _emit_shadow(w, d, plan, sterms, outputs, kind, need):
         w(d, f"{v} = {verts}[f, {k}]")
     w(d, f"if {' or '.join(f'{v} == oi' for v in names)}:")
     w(d + 1, "continue")
+    pre = "fc" if faces else "sc"
+    w(d, f"if (xi < {pre}_lo[f, 0] or xi > {pre}_hi[f, 0] or yi < {pre}_lo[f, 1] or yi > {pre}_hi[f, 1]"
+         f" or zi < {pre}_lo[f, 2] or zi > {pre}_hi[f, 2]):")
+    w(d + 1, "continue  # outside the grown box: too far")
     w(d, f"if not self_{kind} and {verts}_node[f] == node_i_:")
     w(d + 1, "continue")
     ranks = ["ra", "rb", "rc_"] if faces else ["ra", "rb"]
@@ -530,7 +534,7 @@ def _emit_shadow(w, d, plan, sterms, outputs, kind, need):
     w(d, "dy = yi - py")
     w(d, "dz = zi - pz")
     w(d, "d2 = dx * dx + dy * dy + dz * dz")
-    w(d, "if d2 >= rc2:")
+    w(d, "if d2 >= sh2:")
     w(d + 1, "continue")
     if faces:
         w(d, "if not _face_counts(f, region, xi, yi, zi, px, py, pz, tri, fv_start, fv_items, s_position, rank):")
@@ -583,7 +587,7 @@ def _emit_cylinder_pairs(w, plan, sterms, outputs, need):
         w(d, f"d{c} = (ws * s_position[ra0, {k}] + ss * s_position[ra1, {k}]) - "
              f"(wt * s_position[rb0, {k}] + tt * s_position[rb1, {k}])")
     w(d, "d2 = dx * dx + dy * dy + dz * dz")
-    w(d, "if d2 >= rc2:")
+    w(d, "if d2 >= sh2:")
     w(d + 1, "continue")
     _emit_contact(w, d, plan, sterms, outputs, need, ["ra0", "ra1"], ["ws", "ss"], ["rb0", "rb1"], ["wt", "tt"],
                   reads, "(1.0, 0.0, 0.0)")

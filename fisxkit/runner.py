@@ -190,9 +190,9 @@ class Runner:
         lines.append(f"  kinetic energy {sim.kinetic_energy():.6g} J, momentum "
                      f"({', '.join(f'{p:.4g}' for p in sim.momentum())}) kg m/s")
         for index, path in enumerate(sim.model.node_paths):
-            mine = (s.node == index) & ~s.fixed
-            if not mine.any():
-                continue
+            mine = s.node == index
+            if not mine.any() or (s.fixed[mine].all() and "temperature" not in s.arrays):
+                continue  # fixed geometry: nothing changed, unless it exchanges heat
             p = s.position[mine]
             com = (s.mass[mine, None] * p).sum(axis=0) / s.mass[mine].sum()
             lo, hi = p.min(axis=0), p.max(axis=0)

@@ -51,6 +51,8 @@ class FieldSpec:
     default: float = 0.0
     unit: str = ""
     doc: str = ""
+    min: float | None = None  # bounds on the values a material or node may give
+    open_min: bool = False
 
 
 @dataclass(frozen=True)

@@ -11,5 +11,5 @@ def fisxkit_plugins():
             "c_AB = (c_A + c_B)/2 from the per-particle field 'viscosity'.",
         params=(Param("viscosity", "float", 1.0, "N s/m", "default of the per-particle viscosity field "
                       "(materials and nodes may set it; a controller may drive it)", min=0),),
-        fields=(FieldSpec("viscosity", (), 1.0, "N s/m", "damping strength at contact"),),
+        fields=(FieldSpec("viscosity", (), 1.0, "N s/m", "damping strength at contact", min=0),),
         reads=("position", "velocity", "radius", "viscosity"), writes=("force",))]

@@ -26,7 +26,7 @@ def test_slab_in_zero_gravity_settles_into_a_round_droplet():
     assert ratio < 1.2
     assert r.max() < 2 * radius  # nothing ejected
     rms_speed = math.sqrt(2 * sim.kinetic_energy() / sim.state.mass.sum())
-    assert rms_speed < 0.02  # m/s: settled (it starts near 0.2 m/s as the slab loosens)
+    assert rms_speed < 0.02  # m/s: settled (the loosening slab peaks near 0.9 m/s)
 
 
 FLUID = """

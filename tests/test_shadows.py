@@ -244,3 +244,28 @@ def test_crossing_cylinders_collide_and_conserve_momentum():
     assert sim.velocities[:2, 2].mean() < 0 < sim.velocities[2:, 2].mean()  # they bounced apart
     ke = sim.kinetic_energy()
     assert ke == pytest.approx(2.0, rel=0.02)  # elastic
+
+
+def test_two_thousand_particles_poured_into_a_closed_box_stay_inside():
+    """A closed box of faces (its edges and corners included) holds 2,000 lively particles."""
+    sim = scene("""
+        scene: {name: boxed, seed: 9}
+        integrator: {step: fixed, dt: 2.0e-4}
+        materials:
+          grain: {radius: 0.02, mass: 0.01}
+          wall: {radius: 0.01, mass: 1.0}
+        nodes:
+          - {name: box, kind: box, material: wall, size: [0.6, 0.6, 0.6], spacing: 0.1}
+          - {name: grains, kind: block, material: grain, size: [0.52, 0.52, 0.52], spacing: 0.04,
+             velocity_sigma: 1.5, jitter: 0.002}
+        dynamics:
+          repulsion: {stiffness: 2.0e3, restitution: 0.9}
+          gravity: {g: [0.0, 4.0, -9.81]}
+          face: {}
+        """)
+    grains = ~sim.state.fixed
+    assert grains.sum() >= 2000 and sim.model.tables["faces"]["a"].size == 432
+    for _ in range(1500):  # 0.3 s: thousands of wall, edge and corner hits
+        sim.step()
+    inside = np.all(np.abs(sim.positions[grains]) < 0.3, axis=1)
+    assert inside.all(), np.nonzero(~inside)[0]

@@ -67,6 +67,8 @@ class CellList:
         cap = max(MAX_CELLS_PER_PARTICLE * n, 27)
         while math.prod(int(e / size) + 1 for e in extent) > cap:
             size *= 1.26  # grow cells (about 2x volume) until the grid fits the cap
+        lo = np.floor(lo / size) * size  # snapped: the grid changes only when the bounds cross a cell
+        extent = np.maximum(hi - lo, 1e-12)
         dims = tuple(int(e / size) + 1 for e in extent)
         ncells = dims[0] * dims[1] * dims[2]
         if self.cell_start.shape[0] != ncells + 1:

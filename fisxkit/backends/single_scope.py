@@ -33,6 +33,8 @@ class SingleScope:
         self.accumulators = sorted({o.name for d in model.dynamics for o in d.spec.all_outputs()} | {"force"})
         self._bonds = {t.key: _bond_csr(model.tables[t.bound.spec.table], state.n) for t in self.plan.bonds}
         self._shadow = {}  # static shadow geometry: vertex tables and vertex -> cells lists
+        self._static_geometry = {}  # "tri"/"seg": whether every vertex is fixed
+        self._binned = {}  # "fc"/"sc": (grid key, binning) of the last step
         kinds = {k for ks in self.plan.shadows.values() for k in ks}
         self.static = {}  # per-particle arrays the kernels read that are not state fields
         if kinds:
@@ -48,11 +50,13 @@ class SingleScope:
             tri = np.stack([t["a"], t["b"], t["c"]], axis=1)
             fv_start, fv_items = vertex_lists(tri, state.n)
             self._shadow.update(tri=tri, tri_node=t["node"], fv_start=fv_start, fv_items=fv_items)
+            self._static_geometry["tri"] = bool(np.all(state.fixed[tri]))
         if kinds & {"cylinders", "cylinder_pairs"}:
             t = model.tables["cylinders"]
             seg = np.stack([t["a"], t["b"]], axis=1)
             sv_start, sv_items = vertex_lists(seg, state.n)
             self._shadow.update(seg=seg, seg_node=t["node"], sv_start=sv_start, sv_items=sv_items)
+            self._static_geometry["seg"] = bool(np.all(state.fixed[seg]))
         self._sorted = {}
         self._buffers = {}
         for phase, terms in self.plan.phases.items():
@@ -69,22 +73,35 @@ class SingleScope:
         """Re-read every dynamic's constants (after a controller changed them)."""
         self.params = {f"P{i}": fusion.param_array(d.constants) for i, d in enumerate(self.model.dynamics)}
 
-    def _bin_shadows(self, pos, rc) -> dict:
-        """Faces and cylinders binned into the cells their vertex boxes (grown by the reach) touch."""
+    def _bin_shadows(self, state, reach) -> dict:
+        """Faces and cylinders binned into the cells their vertex boxes, grown by the shadow
+        dynamics' reach, touch. Geometry whose vertices are all fixed keeps its binning while
+        the grid stays the same."""
         if not self._shadow:
             return {}
-        out = dict(self._shadow, rank=self.cells.rank)
-        for key, verts, prefix in (("tri", "tri", "fc"), ("seg", "seg", "sc")):
-            if key in self._shadow:
-                corners = pos[self._shadow[verts]]
-                start, items, ranges = bin_boxes(self.cells, corners.min(axis=1) - rc, corners.max(axis=1) + rc)
-                out.update({f"{prefix}_start": start, f"{prefix}_items": items, f"{prefix}_ranges": ranges})
+        out = dict(self._shadow, rank=self.cells.rank, sh2=reach * reach)
+        grid = (self.cells.dims, self.cells.size, tuple(self.cells.origin), reach)
+        for verts, prefix in (("tri", "fc"), ("seg", "sc")):
+            if verts not in self._shadow:
+                continue
+            cached = self._binned.get(prefix)
+            if cached is None or cached[0] != grid or not self._static_geometry[verts]:
+                corners = state.position[self._shadow[verts]]
+                lo, hi = corners.min(axis=1) - reach, corners.max(axis=1) + reach
+                start, items, ranges = bin_boxes(self.cells, lo, hi)
+                cached = self._binned[prefix] = (grid, {f"{prefix}_start": start, f"{prefix}_items": items,
+                                                        f"{prefix}_ranges": ranges, f"{prefix}_lo": lo, f"{prefix}_hi": hi})
+            out.update(cached[1])
         return out
 
-    def reach(self, state) -> float:
-        """Largest interaction distance of any pair dynamic for the current radii."""
+    def shadow_reach(self, state) -> float:
+        """Largest distance at which a dynamic acting through shadows reaches."""
+        return self.reach(state, lambda t: t.bound.spec.shadows)
+
+    def reach(self, state, which=lambda t: True) -> float:
+        """Largest interaction distance of any (selected) pair dynamic for the current radii."""
         r = 0.0
-        for t in (t for terms in self.plan.phases.values() for t in terms):
+        for t in (t for terms in self.plan.phases.values() for t in terms if which(t)):
             args = {}
             for a in t.reach_args:
                 if a[-2:] in ("_i", "_j"):
@@ -104,7 +121,7 @@ class SingleScope:
         if self.plan.phases and n:
             rc = self.reach(state)
             self.cells.build(state.position, rc)
-            shadow = self._bin_shadows(state.position, rc)
+            shadow = self._bin_shadows(state, self.shadow_reach(state)) if self._shadow else {}
             t0 = self.timings.tick("cell list", t0)
             c = self.cells
             for phase, terms in self.plan.phases.items():

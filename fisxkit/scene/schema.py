@@ -166,9 +166,12 @@ def validate(text: str, file: str = "<scene>", registry=None) -> SceneConfig:
     dynamics, bad_dynamics = _dynamics(c, data.get("dynamics"), reg)
     fields = field_params(reg, dynamics)
     for name in reg.names("dynamic"):
+        spec = reg.get("dynamic", name)
         if name not in dynamics:
-            for f in reg.get("dynamic", name).fields:
-                c.field_owners.setdefault(f.name, []).append(name)
+            produced = {o.name for o in spec.all_outputs()}
+            for f in spec.fields:
+                if f.name not in produced:
+                    c.field_owners.setdefault(f.name, []).append(name)
     materials, bad_materials = _materials(c, data.get("materials"), fields)
     nodes = _nodes(c, data.get("nodes"), reg, materials, dynamics, (bad_materials, bad_dynamics), fields)
     controllers = _controllers(c, data.get("controllers"), reg, dynamics, materials)
@@ -179,7 +182,15 @@ def validate(text: str, file: str = "<scene>", registry=None) -> SceneConfig:
     # node that checked out, so a binder naming a particle the node lacks is found here too
     from ..build import make_particles
     seed = scene.get("seed")
-    _, _, geometry_problems = make_particles(config, reg, np.random.default_rng(seed if isinstance(seed, int) else 0))
+    _, topology, geometry_problems = make_particles(config, reg, np.random.default_rng(seed if isinstance(seed, int) else 0))
+    if not c.problems and not geometry_problems:
+        for name in dynamics:
+            spec = reg.get("dynamic", name)
+            if spec.form == "shadow" and spec.table not in topology:
+                c.add(("dynamics", name), "dynamics", name,
+                      f"no node makes {spec.table}, so the {name!r} dynamic has nothing to act through; add a "
+                      f"node that makes them (terrain, box, tray, funnel, blanket, chain, mesh, winged, or "
+                      f"particles with '{spec.table}: [...]') or remove the dynamic")
     problems = c.problems + geometry_problems
     if problems:
         raise SceneError(problems)
@@ -200,7 +211,8 @@ def field_params(reg, dynamics) -> tuple:
         produced = {o.name for o in spec.all_outputs()}
         for f in spec.fields:
             if f.name not in produced and f.shape == () and f.name not in out:
-                out[f.name] = Param(f.name, "float", None, f.unit, f.doc or f"initial {f.name} (from {name})")
+                out[f.name] = Param(f.name, "float", None, f.unit, f.doc or f"initial {f.name} (from {name})",
+                                    min=f.min, open_min=f.open_min)
     return tuple(out.values())
 
 
