@@ -1,5 +1,8 @@
 """Command line: ``fisxkit run | validate | plugins | kernel | bench``.
 
+``fisxkit state info | fuse | optimise | set``: the simplex toolkit on saved states
+(``fisxkit/toolkit.py``).
+
 Exit codes: 0 success, 2 bad input (scene, plugin, arguments), 1 simulation failure.
 """
 from __future__ import annotations
@@ -78,6 +81,77 @@ def _cmd_bench(args):
     return bench_main(args)
 
 
+def _state_value(text, dtype):
+    """One command-line value for a field of ``dtype``: true/false for flags, else a number."""
+    if dtype.kind == "b":
+        words = {"true": True, "yes": True, "1": True, "false": False, "no": False, "0": False}
+        if text.lower() not in words:
+            raise ValueError(f"'{text}' is not true or false")
+        return words[text.lower()]
+    try:
+        return int(text)
+    except ValueError:
+        pass
+    try:
+        return float(text)
+    except ValueError:
+        raise ValueError(f"'{text}' is not a number") from None
+
+
+def _cmd_state(args):
+    from . import toolkit as tk
+
+    def wrote(s, path):
+        s.save(path)
+        counts = ", ".join(f"{t} {len(next(iter(c.values()), ()))}" for t, c in s.tables.items())
+        print(f"wrote {path}: {s.n} particles" + (f", {counts}" if counts else ""))
+
+    if args.state_command == "info":
+        s = tk.load(args.file)
+        print(f"{args.file}: {tk.summary(s)}")
+    elif args.state_command == "fuse":
+        a, b = tk.load(args.a), tk.load(args.b)
+        fill = {}
+        for item in args.fill or ():
+            name, sep, text = item.partition("=")
+            if not sep or not name:
+                raise ValueError(f"--fill {item}: expected NAME=VALUE")
+            have = a.arrays.get(name, b.arrays.get(name))
+            if have is None:
+                raise ValueError(f"--fill {item}: neither state has a field '{name}'")
+            try:
+                fill[name] = _state_value(text, have.dtype)
+            except ValueError as exc:
+                raise ValueError(f"--fill {item}: {exc}") from None
+        s = tk.fuse(a, b, fill)
+        print(f"fused {args.a} ({a.n} particles) and {args.b} ({b.n}); ids of the second from "
+              f"{s.arrays['id'][a.n] if b.n else '-'}")
+        wrote(s, args.out)
+    elif args.state_command == "optimise":
+        s = tk.load(args.file)
+        n = s.n
+        report = tk.optimise(s, args.tolerance)
+        print(f"optimised {args.file} (tolerance {args.tolerance:g}): merged {report['particles']} of {n} particles"
+              + "".join(f"; {k.replace('_', ' ')}: {v}" for k, v in report.items() if k != "particles"))
+        wrote(s, args.out)
+    elif args.state_command == "set":
+        s = tk.load(args.file)
+        if args.field not in s.arrays:
+            raise ValueError(f"unknown field '{args.field}'; {args.file} has {', '.join(s.arrays)}")
+        try:
+            values = [_state_value(v, s.arrays[args.field].dtype) for v in args.value]
+        except ValueError as exc:
+            raise ValueError(f"--value: {exc}") from None
+        mask = tk.select(s, node=args.node, material=args.material, ids=args.ids, box=args.box)
+        if not mask.any():
+            raise ValueError(f"the selection matches none of the {s.n} particles; nothing written")
+        value = values[0] if len(values) == 1 else values
+        k = tk.set_field(s, mask, args.field, value)
+        print(f"set {args.field} = {' '.join(args.value)} on {k} of {s.n} particles")
+        wrote(s, args.out)
+    return 0
+
+
 def parser():
     p = argparse.ArgumentParser(prog="fisxkit", description="Lagrangian particle physics with shadow particles.")
     sub = p.add_subparsers(dest="command", required=True)
@@ -104,6 +178,34 @@ def parser():
                    help="fluid-box: the yardstick; fluid: repulsion + attraction + viscosity (two phases); "
                         "fluid-thermal: fluid plus thermal")
     b.set_defaults(fn=_cmd_bench)
+    st = sub.add_parser("state", help="the simplex toolkit: inspect, fuse, optimise and edit saved states "
+                                      "(checkpoint .npz files)")
+    sts = st.add_subparsers(dest="state_command", required=True)
+    si = sts.add_parser("info", help="particles, fields, tables and header of a saved state")
+    si.add_argument("file")
+    sf = sts.add_parser("fuse", help="the particles and tables of A followed by those of B (ids of B renumbered)")
+    sf.add_argument("a")
+    sf.add_argument("b")
+    sf.add_argument("-o", "--out", required=True, help="file to write (may be A or B)")
+    sf.add_argument("--fill", action="append", metavar="NAME=VALUE",
+                    help="value of a field only one state has, for the other's particles (repeatable)")
+    so = sts.add_parser("optimise", help="merge coincident particles; drop self-loop and duplicate binders, "
+                                         "cylinders and faces")
+    so.add_argument("file")
+    so.add_argument("-o", "--out", required=True, help="file to write (may be FILE)")
+    so.add_argument("--tolerance", type=float, default=1e-9,
+                    help="particles at most this far apart (same fixed flag) merge (default 1e-9)")
+    ss = sts.add_parser("set", help="set a field of the selected particles (all, unless selected)")
+    ss.add_argument("file")
+    ss.add_argument("-o", "--out", required=True, help="file to write (may be FILE)")
+    ss.add_argument("--field", required=True)
+    ss.add_argument("--value", required=True, nargs="+", help="one value, or 3 for position, velocity, force")
+    ss.add_argument("--node", type=int, nargs="+", help="node indices")
+    ss.add_argument("--material", type=int, nargs="+", help="material indices")
+    ss.add_argument("--ids", type=int, nargs="+", help="particle ids")
+    ss.add_argument("--box", type=float, nargs=6, metavar=("X0", "Y0", "Z0", "X1", "Y1", "Z1"),
+                    help="axis-aligned box, bounds included")
+    st.set_defaults(fn=_cmd_state)
     return p
 
 

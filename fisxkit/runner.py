@@ -202,8 +202,23 @@ class Runner:
                 t = s.temperature[mine]
                 text += f", temperature {t.mean():.4g} K ({t.min():.4g}..{t.max():.4g})"
             lines.append(text)
+            if s.fixed.any() and not s.fixed[mine].any():
+                lines.append("    " + _quadrants(p, s.position[s.fixed]))
         steps = s.step - self.start_step
         if sim.timings and steps:
             lines.append(f"\nwhere the time went ({steps} steps this run):")
             lines.append(timing_table(sim.timings, steps, s.n))
         return "\n".join(lines)
+
+
+def _quadrants(p, fixed) -> str:
+    """Where particles ``p`` lie over the fixed geometry: share per xy quadrant about its centre."""
+    lo, hi = fixed.min(axis=0), fixed.max(axis=0)
+    c = (lo + hi) / 2
+    over = np.all((p[:, :2] >= lo[:2]) & (p[:, :2] <= hi[:2]), axis=1)
+    east, north = p[:, 0] >= c[0], p[:, 1] >= c[1]
+    shares = [(east & north), (~east & north), (~east & ~north), (east & ~north)]
+    names = ["+x+y", "-x+y", "-x-y", "+x-y"]
+    parts = ", ".join(f"{n} {m.mean():.0%}" for n, m in zip(names, shares))
+    return (f"{over.mean():.0%} over the fixed geometry; by quadrant about its centre "
+            f"({c[0]:.3g}, {c[1]:.3g}): {parts}")

@@ -49,7 +49,6 @@ from __future__ import annotations
 import copy
 import json
 import os
-import pickle
 import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -126,9 +125,9 @@ class Simplex:
         if not path.is_file():
             raise ToolkitError(f"{path}: no such file" if not path.exists() else f"{path}: not a file")
         try:
+            if not zipfile.is_zipfile(path):  # np.load would try a .npy, then a pickle
+                raise ToolkitError(f"{path}: not a fisxkit checkpoint (not an .npz archive)")
             z = np.load(path, allow_pickle=False)
-            if not isinstance(z, np.lib.npyio.NpzFile):
-                raise ToolkitError(f"{path}: not a fisxkit checkpoint (a single .npy array, not an .npz)")
             with z:
                 if "meta" not in z.files:
                     raise ToolkitError(f"{path}: not a fisxkit checkpoint (no 'meta' entry)")
@@ -144,7 +143,7 @@ class Simplex:
                         raise ToolkitError(f"{path}: not a fisxkit checkpoint (unexpected entry '{key}')")
         except ToolkitError:
             raise
-        except (ValueError, EOFError, zipfile.BadZipFile, pickle.UnpicklingError) as exc:
+        except (ValueError, EOFError, zipfile.BadZipFile) as exc:
             raise ToolkitError(f"{path}: not a fisxkit checkpoint ({exc})") from None
         except OSError as exc:
             raise ToolkitError(f"{path}: cannot be read ({exc.strerror or exc})") from None
@@ -318,40 +317,52 @@ def close_pairs(position, tolerance):
     if cell.max() > 2 ** 53:
         raise ToolkitError(f"tolerance {tolerance:g} is too small for the extent of the positions")
     cell = cell.astype(np.int64)
-    axes = [np.unique(cell[:, k]) for k in range(3)]
-    rank = np.stack([np.searchsorted(axes[k], cell[:, k]) for k in range(3)], axis=1)
-    dims = [len(u) for u in axes]
-    keys = (rank[:, 0] * dims[1] + rank[:, 1]) * dims[2] + rank[:, 2]
+    # per axis: the rank of each particle's cell coordinate + d (d = -1, 0, 1) among the
+    # occupied coordinates, -1 where no particle has it
+    shifted = []
+    for k in range(3):
+        axis = np.unique(cell[:, k])
+        by_d = {}
+        for d in (-1, 0, 1):
+            r = np.searchsorted(axis, cell[:, k] + d)
+            hit = r < len(axis)
+            hit[hit] = axis[r[hit]] == cell[hit, k] + d
+            by_d[d] = np.where(hit, r, -1)
+        shifted.append((by_d, len(axis)))
+    (rx, _), (ry, ny), (rz, nz) = shifted
+    # cell keys in two levels, each below n^2: (x, y) ranked among occupied columns, then z
+    xy = np.unique(rx[0] * ny + ry[0])
+    column = np.searchsorted(xy, rx[0] * ny + ry[0])
+    keys = column * nz + rz[0]
     order = np.argsort(keys, kind="stable")
-    sorted_keys = keys[order]
+    ukeys, first, counts = np.unique(keys[order], return_index=True, return_counts=True)
     out_i, out_j = [], []
-    for dx in (-1, 0, 1):
-        for dy in (-1, 0, 1):
-            for dz in (-1, 0, 1):
-                target = cell + np.array([dx, dy, dz])
-                r = np.empty_like(rank)
-                found = np.ones(len(p), dtype=bool)
-                for k in range(3):
-                    r[:, k] = np.searchsorted(axes[k], target[:, k])
-                    inside = r[:, k] < dims[k]
-                    found &= inside
-                    found[inside] &= axes[k][r[inside, k]] == target[inside, k]
-                src = np.nonzero(found)[0]
-                tk = (r[src, 0] * dims[1] + r[src, 1]) * dims[2] + r[src, 2]
-                lo = np.searchsorted(sorted_keys, tk, "left")
-                hi = np.searchsorted(sorted_keys, tk, "right")
-                count = hi - lo
-                if not count.sum():
-                    continue
-                i = np.repeat(src, count)
-                starts = np.repeat(lo - np.concatenate([[0], np.cumsum(count)[:-1]]), count)
-                j = order[starts + np.arange(count.sum())]
-                keep = i < j
-                i, j = i[keep], j[keep]
-                d2 = np.sum((p[i] - p[j]) ** 2, axis=1)
-                close = d2 <= tolerance * tolerance
-                out_i.append(i[close])
-                out_j.append(j[close])
+    for dx, dy, dz in [(dx, dy, dz) for dx in (-1, 0, 1) for dy in (-1, 0, 1) for dz in (-1, 0, 1)
+                       if (dx, dy, dz) >= (0, 0, 0)]:  # half the neighbours: each pair once
+        ok_t = (rx[dx] >= 0) & (ry[dy] >= 0) & (rz[dz] >= 0)
+        src = np.nonzero(ok_t)[0]
+        kxy = rx[dx][src] * ny + ry[dy][src]
+        c = np.searchsorted(xy, kxy)
+        hit = c < len(xy)
+        hit[hit] = xy[c[hit]] == kxy[hit]
+        src, c = src[hit], c[hit]
+        tk = c * nz + rz[dz][src]
+        u = np.searchsorted(ukeys, tk)
+        hit = u < len(ukeys)
+        hit[hit] = ukeys[u[hit]] == tk[hit]
+        src, u = src[hit], u[hit]
+        count = counts[u]
+        total = int(count.sum())
+        if not total:
+            continue
+        i = np.repeat(src, count)
+        starts = np.repeat(first[u] - np.concatenate([[0], np.cumsum(count)[:-1]]), count)
+        j = order[starts + np.arange(total)]
+        keep = (i < j) if (dx, dy, dz) == (0, 0, 0) else np.ones(len(i), dtype=bool)
+        i, j = i[keep], j[keep]
+        close = np.sum((p[i] - p[j]) ** 2, axis=1) <= tolerance * tolerance
+        out_i.append(i[close])
+        out_j.append(j[close])
     if not out_i:
         return empty, empty
     i, j = ok[np.concatenate(out_i)], ok[np.concatenate(out_j)]
@@ -535,7 +546,8 @@ def set_field(s: Simplex, mask, name, value) -> int:
     v = np.asarray(value)
     if v.shape != row and v.shape != (k,) + row:
         per = "one value" if row == () else f"{int(np.prod(row))} values (shape {row})"
-        raise ToolkitError(f"field '{name}' takes {per} per particle; got a value of shape {v.shape} "
+        raise ToolkitError(f"field '{name}' takes {per} per particle; got {v.size} value{'s' * (v.size != 1)} "
+                           f"(shape {v.shape}) "
                            f"(give one row for all {k} selected particles, or one row each)")
     v = _cast(v, arr.dtype, name)
     if name == "mass" and np.any(v <= 0):

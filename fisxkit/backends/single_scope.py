@@ -28,7 +28,7 @@ class SingleScope:
         self.kernels = fusion.compile_module(self.plan, model.tables)
         self.cells = CellList(state.n)
         self.timings = Timings()
-        self.labels = {p: f"pairs, phase {p} ({', '.join(t.bound.spec.name for t in terms)})"
+        self.labels = {p: f"pairs, phase {p} ({', '.join([t.bound.spec.name for t in terms] + [model.dynamics[i].spec.name for i in self.plan.shadows.get(p, {}).values()])})"
                        for p, terms in self.plan.phases.items()}
         self.accumulators = sorted({o.name for d in model.dynamics for o in d.spec.all_outputs()} | {"force"})
         self._bonds = {t.key: _bond_csr(model.tables[t.bound.spec.table], state.n) for t in self.plan.bonds}
