@@ -7,7 +7,9 @@ semi-implicit Euler with dt = 1e-3. Workloads:
 * ``fluid-box``: the yardstick itself: repulsion k (2r - d) for d < 2r, k = 100 (restitution 1:
   no dashpot) and pair damping c = 0.5 within h = 2.0: one phase;
 * ``fluid``: repulsion, attraction (h = 2.0) and viscosity: two phases (density, then forces);
-* ``fluid-thermal``: ``fluid`` plus thermal coupling in the same traversals.
+* ``fluid-thermal``: ``fluid`` plus thermal coupling in the same traversals;
+* ``fluid-container``: ``fluid`` held by a closed box of about 2,000 fixed faces (the face
+  contacts run inside the force traversal) instead of the walls controller.
 
 Reported: particle-steps per second over the timed steps (compilation and 10 warm-up steps
 excluded), the mean number of neighbours within 2.0 at the start, and where the time went.
@@ -37,15 +39,30 @@ WORKLOADS = {
 
 def box_yaml(n: int, workload: str = "fluid-box", threads: int = 0) -> str:
     side = n * SPACING
-    material, dynamics = WORKLOADS[workload]
+    container = workload == "fluid-container"
+    material, dynamics = WORKLOADS["fluid" if container else workload]
+    if container:  # a closed box of faces just outside the lattice: 12 k^2 faces, about 2,000
+        k = 13
+        bounds = f"""  - name: container
+    kind: box
+    material: wall
+    size: [{side + 1.0}, {side + 1.0}, {side + 1.0}]
+    spacing: {(side + 1.0) / k}
+    transform: {{translate: [{side / 2}, {side / 2}, {side / 2}]}}
+"""
+        walls, wall_material, dynamics = "", "\n  wall: {radius: 0.5, mass: 1.0, viscosity: 0.5}", dynamics + "\n  face: {}"
+    else:
+        bounds, wall_material = "", ""
+        walls = f"controllers:\n  - {{type: walls, min: [0, 0, 0], max: [{side}, {side}, {side}]}}"
     return f"""
 scene: {{name: {workload}-{n}, seed: 12345}}
 time: {{frames: 1, frame_time: 1.0}}
 integrator: {{step: fixed, dt: 1.0e-3, max_move: 10.0}}
 backend: {{type: single-scope, threads: {threads}}}
 materials:
-  fluid: {material}
+  fluid: {material}{wall_material}
 nodes:
+{bounds}
   - name: box
     kind: block
     material: fluid
@@ -57,8 +74,7 @@ nodes:
 dynamics:
 {dynamics}
   gravity: {{g: [0, 0, -9.81]}}
-controllers:
-  - {{type: walls, min: [0, 0, 0], max: [{side}, {side}, {side}]}}
+{walls}
 """
 
 
@@ -106,10 +122,11 @@ def main(args) -> int:
         for n in args.n:
             r = results[workload, n] = measure(n, args.steps, args.threads, args.repeat, workload=workload)
             _report(r, workload, args)
-    if ("fluid", args.n[-1]) in results and ("fluid-thermal", args.n[-1]) in results:
-        a, b = results["fluid", args.n[-1]], results["fluid-thermal", args.n[-1]]
-        extra = a["particle_steps_per_second"] / b["particle_steps_per_second"] - 1
-        print(f"thermal adds {extra:.1%} to the time per step of fluid at N = {a['particles']}")
+    for other, what in (("fluid-thermal", "thermal"), ("fluid-container", "a container of faces")):
+        if ("fluid", args.n[-1]) in results and (other, args.n[-1]) in results:
+            a, b = results["fluid", args.n[-1]], results[other, args.n[-1]]
+            extra = (b["seconds"] / b["particles"]) / (a["seconds"] / a["particles"]) - 1
+            print(f"{what} adds {extra:.1%} to the time per particle-step of fluid at N = {a['particles']}")
     return 0
 
 

@@ -174,9 +174,9 @@ def parser():
     b.add_argument("--steps", type=int, default=200)
     b.add_argument("--threads", type=int, default=0, help="0: all cores")
     b.add_argument("--repeat", type=int, default=2, help="timed passes; the best is reported")
-    b.add_argument("--workload", nargs="+", default=["fluid-box"], choices=["fluid-box", "fluid", "fluid-thermal"],
+    b.add_argument("--workload", nargs="+", default=["fluid-box"], choices=["fluid-box", "fluid", "fluid-thermal", "fluid-container"],
                    help="fluid-box: the yardstick; fluid: repulsion + attraction + viscosity (two phases); "
-                        "fluid-thermal: fluid plus thermal")
+                        "fluid-thermal: fluid plus thermal; fluid-container: fluid in a box of about 2,000 faces")
     b.set_defaults(fn=_cmd_bench)
     st = sub.add_parser("state", help="the simplex toolkit: inspect, fuse, optimise and edit saved states "
                                       "(checkpoint .npz files)")

@@ -174,6 +174,8 @@ class Simplex:
                 fh.flush()
                 os.fsync(fh.fileno())
             os.replace(tmp, path)
+        except OSError as exc:
+            raise ToolkitError(f"{path}: cannot be written ({exc.strerror or exc})") from None
         finally:
             if tmp.exists():
                 tmp.unlink()

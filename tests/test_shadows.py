@@ -185,6 +185,7 @@ def test_particle_slides_down_a_tilted_face_and_stays_above_it():
 
 CHAIN = """
 scene: {{name: chain}}
+time: {{frame_time: 0.01}}
 integrator: {{step: fixed, dt: 1.0e-4}}
 materials:
   rod: {{radius: 0.03, mass: 1.0}}
@@ -269,3 +270,20 @@ def test_two_thousand_particles_poured_into_a_closed_box_stay_inside():
         sim.step()
     inside = np.all(np.abs(sim.positions[grains]) < 0.3, axis=1)
     assert inside.all(), np.nonzero(~inside)[0]
+
+
+@pytest.mark.parametrize("radii_per_frame", [0.5, 10, 100])
+@pytest.mark.parametrize("target", ["interior", "joint"])
+def test_no_tunnelling_through_a_cylinder(radii_per_frame, target):
+    r, frame = 0.05, 0.01
+    speed = radii_per_frame * r / frame
+    k = max(1e5, 4 * speed ** 2 / r ** 2)
+    dt = min(1e-4, 0.05 * math.sqrt(1.0 / k))
+    ball = {"interior": "0.4, 0.0, 0.3", "joint": "0.0, 0.0, 0.3"}[target]
+    sim = scene(CHAIN.format(fixed="true", ball=f"[{ball}]", v=f"[0, 0, {-speed}]")
+                .replace("dt: 1.0e-4", f"dt: {dt}").replace("stiffness: 1.0e5", f"stiffness: {k}"))
+    frames = math.ceil(2 * 0.3 / speed / frame) + 1
+    for _ in range(frames):
+        sim.advance_frame()
+        assert sim.positions[3, 2] > 0.0
+    assert sim.velocities[3, 2] > 0.9 * speed

@@ -352,6 +352,7 @@ def test_cli_state_commands(saved, tmp_path):
     (("set", "{a}", "-o", "x.npz", "--field", "fixed", "--value", "maybe"), "error: --value: 'maybe' is not true"),
     (("set", "{a}", "-o", "x.npz", "--field", "mass", "--value", "2", "--node", "7"), "matches none of the 18"),
     (("optimise", "{a}", "-o", "x.npz", "--tolerance", "-1"), "error: tolerance must be"),
+    (("optimise", "{a}", "-o", "nowhere/x.npz"), "error: nowhere/x.npz: cannot be written"),
     (("fuse", "{a}", "{s}", "-o", "x.npz"), "error: field 'temperature' is only in the second state"),
     (("fuse", "{a}", "-o", "x.npz"), "the following arguments are required"),
     (("set", "{a}", "-o", "x.npz", "--field", "mass", "--value", "1", "--box", "0", "0"), "expected 6 arguments"),

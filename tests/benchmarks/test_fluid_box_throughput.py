@@ -10,7 +10,8 @@ import pytest
 from fisxkit.bench import fluid_box, mean_neighbours
 
 STEPS = 200
-CASES = [("fluid-box", 20), ("fluid-box", 32), ("fluid-box", 50), ("fluid", 50), ("fluid-thermal", 50)]
+CASES = [("fluid-box", 20), ("fluid-box", 32), ("fluid-box", 50), ("fluid", 50), ("fluid-thermal", 50),
+         ("fluid", 37), ("fluid-container", 37)]
 
 
 @pytest.mark.parametrize("workload,n", CASES, ids=[f"{w}-{n}" for w, n in CASES])
