@@ -1,15 +1,21 @@
-"""Time integration kernels. Fixed particles (inverse mass 0) never move."""
+"""Time integration kernels. Fixed particles (inverse mass 0) never move.
+
+``semi-implicit-euler``: v += dt F/m, then x += dt v (symplectic, first order).
+``velocity-verlet``: v += dt/2 F(x)/m, x += dt v, v += dt/2 F(x')/m (symplectic, second
+order for position-dependent forces; velocity-dependent forces see the half-step velocity).
+"""
 import numpy as np
 from numba import njit, prange
 
 
 @njit(parallel=True, cache=True)
-def check_step(pos, vel, force, inv_mass, radius, dt):
-    """Before a semi-implicit Euler step: (count of non-finite values, largest move in radii)."""
+def check_step(pos, vel, force, inv_mass, radius, dt, kick):
+    """Before a step that kicks v by ``kick`` F/m then moves x by dt v: (count of non-finite
+    values, largest move in radii)."""
     bad = 0
     worst = 0.0
     for i in prange(pos.shape[0]):
-        w = inv_mass[i] * dt
+        w = inv_mass[i] * kick
         m2 = 0.0
         for k in range(3):
             v = vel[i, k] + w * force[i, k]
@@ -22,11 +28,11 @@ def check_step(pos, vel, force, inv_mass, radius, dt):
 
 
 @njit(parallel=True, cache=True)
-def move_ratio(pos, vel, force, inv_mass, radius, dt):
-    """Per particle: distance a step of dt would move it, in its radii (NaN stays NaN)."""
+def move_ratio(pos, vel, force, inv_mass, radius, dt, kick):
+    """Per particle: distance the step would move it, in its radii (NaN stays NaN)."""
     out = np.empty(pos.shape[0])
     for i in prange(pos.shape[0]):
-        w = inv_mass[i] * dt
+        w = inv_mass[i] * kick
         m2 = 0.0
         for k in range(3):
             v = vel[i, k] + w * force[i, k]
@@ -44,4 +50,23 @@ def semi_implicit_euler(pos, vel, force, inv_mass, dt):
             continue
         for k in range(3):
             vel[i, k] += w * force[i, k]
+            pos[i, k] += dt * vel[i, k]
+
+
+@njit(parallel=True, cache=True)
+def kick(vel, force, inv_mass, h):
+    """v += h F / m (a half kick of velocity Verlet)."""
+    for i in prange(vel.shape[0]):
+        w = inv_mass[i] * h
+        for k in range(3):
+            vel[i, k] += w * force[i, k]
+
+
+@njit(parallel=True, cache=True)
+def drift(pos, vel, inv_mass, dt):
+    """x += dt v for free particles."""
+    for i in prange(pos.shape[0]):
+        if inv_mass[i] == 0.0:
+            continue
+        for k in range(3):
             pos[i, k] += dt * vel[i, k]

@@ -15,7 +15,7 @@ class Progress:
     def update(self, sim, frames, wall, steps):
         s = sim.state
         rate = steps / wall if wall > 0 else 0.0
-        info = f"t={s.time:.4g}s steps/s={rate:,.0f} particles={s.n} dt={sim.last_dt:.3g}"
+        info = f"t={s.time:.4g}s steps/s={rate:,.0f} particles={s.n} dt={sim.last_dt:.3g} ({sim.stepper.limit})"
         if self.bar is not None:
             self.bar.update(1)
             self.bar.set_postfix_str(info, refresh=False)

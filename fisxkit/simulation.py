@@ -10,8 +10,9 @@ Step order (every step)::
     5. stability check on the step about to be taken: non-finite values, or a particle that
        would move more than ``integrator.max_move`` of its radii, stop the run with
        :class:`~fisxkit.errors.SimulationFailure` while the state is still the last good one
-    6. integrate (semi-implicit Euler: v += dt F/m, x += dt v; fixed particles never move),
-       then advance other fields from their rates (temperature += dt heat / capacity)
+    6. integrate (semi-implicit Euler: v += dt F/m, x += dt v; or velocity Verlet: half kick,
+       drift, and the closing half kick after the next force pass; fixed particles never
+       move), then advance other fields from their rates (temperature += dt heat / capacity)
     7. controllers at "end-of-step"
     8. time += dt; at a frame's end, controllers at "end-of-frame", then outputs (runner)
 """
@@ -73,7 +74,7 @@ class Simulation:
         self.model, self.state = build(config, self.registry)
         bspec = self.registry.get("backend", config.backend["type"])
         self.backend = load(bspec.kernel, bspec)(self.model, self.state, config.backend)
-        self.stepper = make_step_controller(config.integrator, config.time["frame_time"])
+        self.stepper = make_step_controller(config.integrator, config.time["frame_time"], self.model)
         self.timings = self.backend.timings  # one table for the whole step
         self.ctx = Context(self)
         self.controllers = {p: [] for p in POINTS}
@@ -83,6 +84,8 @@ class Simulation:
             for point in spec.at:
                 self.controllers[point].append(ctl)
         self.max_move = config.integrator["max_move"]
+        self.verlet = config.integrator["method"] == "velocity-verlet"
+        self._open = 0.0  # velocity Verlet: the last step's dt while its closing half kick is pending
         self.last_dt = 0.0
         self.dt_range = [math.inf, 0.0]
         self.steps_in_frame = 0
@@ -101,16 +104,23 @@ class Simulation:
         s = self.state
         self._run_controllers("start-of-step")
         self.backend.forces(s)
+        self._close()
         self._run_controllers("after-forces")
         t0 = _time.perf_counter()
         dt = self.stepper.choose(s, remaining)
         if dt < self.stepper.dt_min and dt < remaining:
             raise SimulationFailure(self._message(f"the fisx step collapsed to {dt:.3g} s (below dt_min "
                                                   f"{self.stepper.dt_min:.3g} s)", None))
-        bad, worst = integrate.check_step(s.position, s.velocity, s.force, s.inv_mass, s.radius, dt)
+        kick = 0.5 * dt if self.verlet else dt
+        bad, worst = integrate.check_step(s.position, s.velocity, s.force, s.inv_mass, s.radius, dt, kick)
         if bad or worst > self.max_move:
-            self._fail(dt, bad)
-        integrate.semi_implicit_euler(s.position, s.velocity, s.force, s.inv_mass, dt)
+            self._fail(dt, bad, kick)
+        if self.verlet:
+            integrate.kick(s.velocity, s.force, s.inv_mass, kick)
+            integrate.drift(s.position, s.velocity, s.inv_mass, dt)
+            self._open = dt  # the closing half kick waits for the forces at the new positions
+        else:
+            integrate.semi_implicit_euler(s.position, s.velocity, s.force, s.inv_mass, dt)
         self.timings.tick("step size, check, integrate", t0)
         self.backend.advance(s, dt)
         self.ctx.dt = dt
@@ -137,8 +147,22 @@ class Simulation:
                 break
         s.time = end
         s.frame += 1
+        self.synchronize()
         self._run_controllers("end-of-frame")
         self.compute_seconds += _time.perf_counter() - t0
+
+    def _close(self):
+        """Velocity Verlet: the second half kick of the last step, with the forces just computed."""
+        if self._open:
+            integrate.kick(self.state.velocity, self.state.force, self.state.inv_mass, 0.5 * self._open)
+            self._open = 0.0
+
+    def synchronize(self):
+        """Bring velocities to the current time (velocity Verlet leaves them half a step behind
+        between steps; frames always end synchronized)."""
+        if self._open:
+            self.backend.forces(self.state)
+            self._close()
 
     def run(self, frames=None):
         """Advance ``frames`` frames (default: the scene's) with no output."""
@@ -181,9 +205,9 @@ class Simulation:
         return self.backend.kernel_source()
 
     # -- failure --------------------------------------------------------------------
-    def _fail(self, dt, bad):
+    def _fail(self, dt, bad, kick):
         s = self.state
-        ratio = integrate.move_ratio(s.position, s.velocity, s.force, s.inv_mass, s.radius, dt)
+        ratio = integrate.move_ratio(s.position, s.velocity, s.force, s.inv_mass, s.radius, dt, kick)
         finite = np.isfinite(s.position).all(axis=1) & np.isfinite(s.velocity).all(axis=1) & \
             np.isfinite(s.force).all(axis=1)
         if bad:

@@ -11,8 +11,10 @@ class Fixed:
 
     name = "fixed"
     dt_min = 0.0
+    limit = "fixed"
 
     def __init__(self, dt, frame_time):
+        self.counts = {}
         self.steps = max(1, math.ceil(frame_time / dt * (1 - 1e-12)))
         self.dt = frame_time / self.steps
 
@@ -29,9 +31,11 @@ class Fisx:
     """
 
     name = "fisx"
+    limit = "fisx"
 
     def __init__(self, scale, dt_max, dt_min):
         self.scale, self.dt_max, self.dt_min = scale, dt_max, dt_min
+        self.counts = {}
 
     def choose(self, state, remaining):
         free = ~state.fixed
@@ -48,7 +52,63 @@ class Fisx:
         return remaining if dt >= remaining else dt
 
 
-def make_step_controller(integrator: dict, frame_time: float):
+class CFL:
+    """dt = safety * min over criteria, capped at ``dt``, cut so the frame ends exactly.
+
+    Criteria: ``speed`` (r / |v|: no particle moves more than a radius), ``force``
+    (sqrt(2 r m / |F|): from rest, no particle is pushed a radius), plus those of the declared
+    dynamics' kernels (``time_step(state, constants, tables)``: contact sqrt(μ/k), binder
+    sqrt(μ/k), viscous and damping m/c, thermal c/g). ``counts`` tells, per criterion, how
+    many steps it limited; ``limit`` the one that set the last step.
+    """
+
+    name = "cfl"
+
+    def __init__(self, safety, dt_max, dt_min, model, criteria=None):
+        self.safety, self.dt_max, self.dt_min = safety, dt_max, dt_min
+        self.model = model
+        self.only = set(criteria) if criteria else None
+        self.counts: dict[str, int] = {}
+        self.limit = ""
+
+    def limits(self, state) -> dict:
+        free = ~state.fixed
+        out = {}
+        if free.any():
+            r, m = state.radius[free], state.mass[free]
+            speed = np.linalg.norm(state.velocity[free], axis=1)
+            force = np.linalg.norm(state.force[free], axis=1)
+            with np.errstate(divide="ignore"):
+                out["speed"] = float(np.min(r / speed)) if speed.max() > 0 else math.inf
+                out["force"] = float(np.min(np.sqrt(2 * r * m / force))) if force.max() > 0 else math.inf
+        for d in self.model.dynamics:
+            fn = getattr(d.module, "time_step", None)
+            if fn is not None:
+                for name, value in fn(state, d.constants, self.model.tables).items():
+                    out[name] = min(out.get(name, math.inf), value)
+        if self.only is not None:
+            out = {k: v for k, v in out.items() if k in self.only}
+        return out
+
+    def choose(self, state, remaining):
+        dt, self.limit = self.dt_max, "dt"
+        for name, value in self.limits(state).items():
+            if self.safety * value < dt:
+                dt, self.limit = self.safety * value, name
+        if dt >= remaining:
+            dt, self.limit = remaining, self.limit
+        elif dt > 0.5 * remaining:
+            dt = 0.5 * remaining  # two even steps rather than a long one and a sliver
+        self.counts[self.limit] = self.counts.get(self.limit, 0) + 1
+        return dt
+
+
+CRITERIA = ("speed", "force", "contact", "binder", "viscous", "damping", "thermal")
+
+
+def make_step_controller(integrator: dict, frame_time: float, model=None):
     if integrator["step"] == "fisx":
         return Fisx(integrator["scale"], integrator["dt"], integrator["dt_min"])
+    if integrator["step"] == "cfl":
+        return CFL(integrator["safety"], integrator["dt"], integrator["dt_min"], model, integrator["criteria"])
     return Fixed(integrator["dt"], frame_time)

@@ -35,14 +35,19 @@ TIME = (
           min=0, open_min=True),
 )
 INTEGRATOR = (
-    Param("method", "choice", "semi-implicit-euler", choices=("semi-implicit-euler",),
-          doc="time integrator: v += dt F/m, then x += dt v"),
-    Param("step", "choice", "fixed", choices=("fixed", "fisx"),
-          doc="step controller: fixed dt, or the paper's rule (reciprocal spread of velocities and forces)"),
-    Param("dt", "float", 1e-4, "s", "fixed: the step (rounded down so frames end exactly); fisx: the largest step",
-          min=0, open_min=True),
+    Param("method", "choice", "semi-implicit-euler", choices=("semi-implicit-euler", "velocity-verlet"),
+          doc="semi-implicit-euler: v += dt F/m, then x += dt v (first order); velocity-verlet: half kick, "
+              "drift, half kick (second order)"),
+    Param("step", "choice", "fixed", choices=("fixed", "fisx", "cfl"),
+          doc="step controller: fixed dt; fisx, the paper's rule (reciprocal spread of velocities and forces); "
+              "cfl, the smallest of several physical limits times a safety factor"),
+    Param("dt", "float", 1e-4, "s", "fixed: the step (rounded down so frames end exactly); fisx, cfl: the "
+          "largest step", min=0, open_min=True),
     Param("scale", "float", 0.01, doc="fisx: factor applied to the paper's reciprocal", min=0, open_min=True),
-    Param("dt_min", "float", 1e-9, "s", "fisx: a step below this is a collapse and stops the run",
+    Param("safety", "float", 0.2, doc="cfl: factor applied to every limit", min=0, open_min=True),
+    Param("criteria", "list", None, doc="cfl: the limits to use (default all that apply): speed, force, and "
+          "those of the declared dynamics (contact, binder, viscous, damping, thermal)"),
+    Param("dt_min", "float", 1e-9, "s", "fisx, cfl: a step below this is a collapse and stops the run",
           min=0, open_min=True),
     Param("max_move", "float", 2.0, "radii", "stop the run if a particle moves more than this many of its "
           "radii in one step (an exploding step)", min=0, open_min=True),

@@ -117,3 +117,16 @@ def pairs_within(positions, distance):
         a_all.append(a[keep])
         b_all.append(b[keep])
     return np.concatenate(a_all), np.concatenate(b_all)
+
+
+def time_step(state, constants, tables):
+    """Binder: min over binders of sqrt(μ/k) (μ the pair's reduced mass; a fixed end counts as
+    infinitely heavy)."""
+    t = tables.get("binders")
+    if t is None or len(t["a"]) == 0:
+        return {}
+    inv_mu = state.inv_mass[t["a"]] + state.inv_mass[t["b"]]
+    live = (inv_mu > 0) & (t["stiffness"] > 0)
+    if not live.any():
+        return {}
+    return {"binder": float(np.sqrt(1.0 / (inv_mu[live] * t["stiffness"][live])).min())}

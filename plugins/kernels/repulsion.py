@@ -30,3 +30,15 @@ def pair(d, ux, uy, uz, vn, radius_i, radius_j, inv_mass_i, inv_mass_j, stiffnes
     fn = k * overlap - c * vn
     return fn * ux, fn * uy, fn * uz
 
+
+
+def time_step(state, constants, tables):
+    """Contact: sqrt(μ/k) for the lightest free pair (μ = m/2), the scale of a contact's period."""
+    free = ~state.fixed
+    if not free.any():
+        return {}
+    m = float(state.mass[free].min())
+    k = constants["stiffness"]
+    if constants["hertz"]:
+        k *= math.sqrt(0.1 * float(state.radius.min()))  # stiffness at an overlap of a tenth of a radius
+    return {"contact": math.sqrt(0.5 * m / k)}

@@ -23,3 +23,12 @@ def advance(dt, temperature, heat, heat_capacity, inv_mass, hold_fixed):
     if inv_mass == 0.0 and hold_fixed > 0.0:
         return temperature
     return temperature + dt * heat / heat_capacity
+
+
+def time_step(state, constants, tables):
+    """Thermal: c / g_total, g_total ~ 12 neighbours times the largest conductance (the
+    explicit temperature update is stable while dt Σ g / c < 1)."""
+    g = float(state.conductance.max()) if state.n else 0.0
+    if g <= 0:
+        return {}
+    return {"thermal": float(state.heat_capacity.min()) / (12.0 * g)}

@@ -20,3 +20,13 @@ def pair(d, ux, uy, uz, vn, radius_i, radius_j, viscosity_i, viscosity_j):
     w = 1.0 - (d - 2.0 * s) / s
     f = -0.5 * (viscosity_i + viscosity_j) * vn * w * w
     return f * ux, f * uy, f * uz
+
+
+def time_step(state, constants, tables):
+    """Viscous: m / c_total for the lightest free particle, c_total ~ 12 neighbours at weight 1
+    times the largest viscosity (an explicit dashpot is stable below 2 m / c)."""
+    free = ~state.fixed
+    c = float(state.viscosity.max()) if state.n else 0.0
+    if not free.any() or c <= 0:
+        return {}
+    return {"viscous": float(state.mass[free].min()) / (12.0 * c)}
