@@ -160,7 +160,7 @@ def make_particles(config, registry, rng, modules=None):
             if cells is not None and len(cells):
                 cells = np.asarray(cells, dtype=np.int64).reshape(-1, len(columns)) + offset
                 part = {col: cells[:, k] for k, col in enumerate(columns)}
-                part["node"] = np.full(len(cells), node_index, dtype=np.int64)
+                part["node"] = np.full(len(cells), node_index, dtype=np.int32)
                 topology.setdefault(table, []).append(part)
         chunk = dict(position=pos, velocity=vel, radius=radius, mass=mass,
                      fixed=np.full(n, fixed), material=np.full(n, materials.index(node.material)),

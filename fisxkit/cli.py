@@ -223,6 +223,9 @@ def main(argv=None) -> int:
         kind = "simulation failed" if exc.exit_code == 1 else "error"
         print(f"{kind}: {exc}", file=sys.stderr)
         return exc.exit_code
+    except BrokenPipeError:  # output piped into a reader that stopped (head)
+        sys.stderr.close()
+        return 0
     except (OSError, ValueError) as exc:  # e.g. a missing checkpoint, an output folder that cannot be written
         print(f"error: {exc}", file=sys.stderr)
         return 2

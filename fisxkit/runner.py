@@ -100,7 +100,7 @@ class Runner:
         (self.out / "frames").mkdir(parents=True, exist_ok=True)
         if resume:
             meta = restore(self.sim, ckpt)
-            if meta["scene_hash"] != self.sim.config.text_hash:
+            if meta.get("scene_hash") != self.sim.config.text_hash:
                 print(f"warning: {self.sim.config.file} changed since the checkpoint was written", file=sys.stderr)
             self._reload_history(meta["frame"])
         else:

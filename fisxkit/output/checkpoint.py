@@ -19,8 +19,11 @@ def write_checkpoint(path, sim, extra=None):
     for table, cols in sim.model.tables.items():
         arrays.update({f"table/{table}/{c}": v for c, v in cols.items()})
     tmp = path.with_name(path.name + f".tmp{os.getpid()}.npz")
-    np.savez(tmp, meta=np.array(json.dumps(meta)), **arrays)
-    os.replace(tmp, path)
+    try:
+        np.savez(tmp, meta=np.array(json.dumps(meta)), **arrays)
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
 
 
 def read_checkpoint(path):
@@ -32,7 +35,7 @@ def read_checkpoint(path):
             if key.startswith("state/"):
                 arrays[key[6:]] = z[key]
             elif key.startswith("table/"):
-                _, table, col = key.split("/")
+                _, table, col = key.split("/", 2)
                 tables.setdefault(table, {})[col] = z[key]
     return meta, arrays, tables
 
@@ -41,10 +44,12 @@ def restore(sim, path):
     """Load a checkpoint into ``sim`` (same scene): state arrays, time and counters."""
     meta, arrays, tables = read_checkpoint(path)
     s = sim.state
-    if (set(arrays) != set(s.arrays) or arrays["id"].shape != s.arrays["id"].shape
-            or set(tables) != set(sim.model.tables)
-            or any(set(cols) != set(sim.model.tables[t]) or len(cols["a"]) != len(sim.model.tables[t]["a"])
-                   for t, cols in tables.items())):
+    def same(mine, theirs):
+        return set(mine) == set(theirs) and all(
+            mine[k].shape == theirs[k].shape and mine[k].dtype == theirs[k].dtype for k in mine)
+    if (not same(s.arrays, arrays) or set(tables) != set(sim.model.tables)
+            or not all(same(sim.model.tables[t], cols) for t, cols in tables.items())
+            or not {"time", "step", "frame"} <= set(meta)):
         raise ValueError(f"{path} holds other particles, fields or topology than the scene builds; "
                          f"run without --resume to start afresh")
     for k, v in arrays.items():
