@@ -98,7 +98,7 @@ def make_particles(config, registry, rng, modules=None):
                 modules[spec.table] = load(spec.kernel)
     materials = list(config.materials)
     defaults = field_defaults(config, registry)
-    world = {}
+    world, turn = {}, {}  # node path -> world transform, world rotation
     chunks, topology, problems = [], {}, []
     offset = 0
 
@@ -110,6 +110,8 @@ def make_particles(config, registry, rng, modules=None):
             continue
         local = affine(node.transform)
         world[node.path] = (world[node.parent] @ local) if node.parent else local
+        turn[node.path] = (turn[node.parent] @ rotation(node.transform["rotate"])) if node.parent else \
+            rotation(node.transform["rotate"])
         gen = registry.get("generator", node.kind)
         if not gen.makes_particles:
             continue
@@ -139,7 +141,7 @@ def make_particles(config, registry, rng, modules=None):
         vel = np.empty((n, 3))
         vel[:] = node.velocity
         if "velocities" in made:
-            vel += np.asarray(made["velocities"], dtype=np.float64) @ rotation(node.transform["rotate"]).T
+            vel += np.asarray(made["velocities"], dtype=np.float64) @ turn[node.path].T
         if node.velocity_sigma:
             vel += rng.normal(0.0, node.velocity_sigma, size=(n, 3))
         fixed = gen.fixed if node.fixed is None else node.fixed

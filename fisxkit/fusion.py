@@ -466,7 +466,7 @@ def _interpolated(plan, fields, suffix, ranks, weights):
 def _emit_contact(w, d, plan, sterms, outputs, need, i_ranks, i_weights, j_ranks, j_weights, reads, fallback):
     """Geometry, fields, terms and scatter for one shadow contact; dx, dy, dz, d2 are set."""
     w(d, "d = np.sqrt(d2)")
-    w(d, "if d > 0.0:")
+    w(d, "if d > 1e-12:  # on the surface itself (round-off aside): the fallback direction")
     w(d + 1, "inv_d = 1.0 / d")
     w(d + 1, "ux = dx * inv_d")
     w(d + 1, "uy = dy * inv_d")

@@ -60,7 +60,8 @@ def fisxkit_plugins():
                 "(l-membrane: the L-shaped membrane's first eigenmode, the MATLAB logo; peaks; bowl; "
                 "flat) or a grayscale image.",
             params=(Param("size", "vec3", unit="m", doc="extent along x and y (z unused)"),
-                    Param("height", "float", 1.0, "m", "height of the function's maximum"),
+                    Param("height", "float", 1.0, "m", "scale of the heights: l-membrane, peaks and images reach "
+                          "about 1 x height, bowl 2 x height at the corners"),
                     Param("function", "choice", "l-membrane", choices=("l-membrane", "peaks", "bowl", "flat")),
                     Param("image", "path", None, doc="grayscale PNG (or .npy array) of heights; overrides function"),
                     _MESH_SPACING)),

@@ -11,7 +11,7 @@ RNG = np.random.default_rng(2024)
 
 
 def _triangles(count):
-    """Random triangles, a quarter of them degenerate (collinear, coincident vertices)."""
+    """Random triangles, three in eight of them degenerate (collinear, coincident vertices, a point)."""
     for k in range(count):
         a, b, c = RNG.normal(size=(3, 3))
         if k % 8 == 1:
@@ -287,3 +287,10 @@ def test_no_tunnelling_through_a_cylinder(radii_per_frame, target):
         sim.advance_frame()
         assert sim.positions[3, 2] > 0.0
     assert sim.velocities[3, 2] > 0.9 * speed
+
+
+def test_an_exploding_step_near_a_face_is_reported_with_its_dynamic():
+    from fisxkit.errors import SimulationFailure
+    sim = _plate("[[0, 1, 2]]", TRI, ball="[[0.1, 0.0, 0.06]]", v="[[0, 0, 0]]", dt=0.05, stiffness=1.0e9)
+    with pytest.raises(SimulationFailure, match=r"particle ids 3; dynamic 'repulsion' \(\|F\| = 1e\+07 N\)"):
+        sim.step()

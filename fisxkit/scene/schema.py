@@ -191,11 +191,19 @@ def validate(text: str, file: str = "<scene>", registry=None) -> SceneConfig:
     if not c.problems and not geometry_problems:
         for name in dynamics:
             spec = reg.get("dynamic", name)
+            makers = {"faces": "terrain, box, tray, funnel, blanket, mesh, winged",
+                      "cylinders": "chain, blanket, mesh with cylinders: true"}.get(spec.table, "")
             if spec.form == "shadow" and spec.table not in topology:
                 c.add(("dynamics", name), "dynamics", name,
                       f"no node makes {spec.table}, so the {name!r} dynamic has nothing to act through; add a "
-                      f"node that makes them (terrain, box, tray, funnel, blanket, chain, mesh, winged, or "
-                      f"particles with '{spec.table}: [...]') or remove the dynamic")
+                      f"node that makes them ({makers}, or particles with '{spec.table}: [...]') or remove "
+                      f"the dynamic")
+            elif spec.form == "shadow" and not any(
+                    reg.get("dynamic", other).shadows and reg.get("dynamic", other).phase == spec.phase
+                    for other in dynamics):
+                c.add(("dynamics", name), "dynamics", name,
+                      f"no declared dynamic acts through shadow particles, so {name!r} would do nothing; declare "
+                      f"one that does (repulsion, viscosity, thermal, pair-damping)")
     problems = c.problems + geometry_problems
     if problems:
         raise SceneError(problems)

@@ -177,6 +177,9 @@ def _image_heights(path, u, v):
         else:
             import matplotlib.image
             img = matplotlib.image.imread(path)
+    except ImportError:
+        raise ParamError("image", "reading a PNG height image needs matplotlib (pip install matplotlib); "
+                                  "or give the heights as a .npy array") from None
     except (OSError, ValueError) as exc:
         raise ParamError("image", f"cannot read the height image {path}: {exc}") from None
     img = np.asarray(img, dtype=np.float64)
