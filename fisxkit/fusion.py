@@ -235,17 +235,21 @@ def _arg_expr(t, a, side_vars):
     return f"c{t.index}_{a}"
 
 
-def _emit_pair_geometry(w, depth, need, jidx, fallback_cmp, vel="s_velocity"):
+def _emit_unit_vector(w, depth, below, fallback):
+    """d and u from dx, dy, dz; ``fallback`` (an expression of three values) when d <= below."""
     w(depth, "d = np.sqrt(d2)")
-    w(depth, "if d > 0.0:")
+    w(depth, f"if d > {below}:")
     w(depth + 1, "inv_d = 1.0 / d")
     w(depth + 1, "ux = dx * inv_d")
     w(depth + 1, "uy = dy * inv_d")
     w(depth + 1, "uz = dz * inv_d")
     w(depth, "else:")
-    w(depth + 1, f"ux = 1.0 if {fallback_cmp} else -1.0")
-    w(depth + 1, "uy = 0.0")
-    w(depth + 1, "uz = 0.0")
+    w(depth + 1, f"ux, uy, uz = {fallback}")
+
+
+def _emit_pair_geometry(w, depth, need, jidx, fallback_cmp, vel="s_velocity"):
+    # coincident particles: a direction fixed by their ids, opposite for the two
+    _emit_unit_vector(w, depth, "0.0", f"(1.0 if {fallback_cmp} else -1.0), 0.0, 0.0")
     if need & DV:
         w(depth, f"dvx = vix - {vel}[{jidx}, 0]")
         w(depth, f"dvy = viy - {vel}[{jidx}, 1]")
@@ -465,14 +469,7 @@ def _interpolated(plan, fields, suffix, ranks, weights):
 
 def _emit_contact(w, d, plan, sterms, outputs, need, i_ranks, i_weights, j_ranks, j_weights, reads, fallback):
     """Geometry, fields, terms and scatter for one shadow contact; dx, dy, dz, d2 are set."""
-    w(d, "d = np.sqrt(d2)")
-    w(d, "if d > 1e-12:  # on the surface itself (round-off aside): the fallback direction")
-    w(d + 1, "inv_d = 1.0 / d")
-    w(d + 1, "ux = dx * inv_d")
-    w(d + 1, "uy = dy * inv_d")
-    w(d + 1, "uz = dz * inv_d")
-    w(d, "else:")
-    w(d + 1, f"ux, uy, uz = {fallback}")
+    _emit_unit_vector(w, d, "1e-12", fallback)  # on the surface itself (round-off aside): the normal
     if need & DV:
         for k, c in enumerate("xyz"):
             vi = f"vi{c}" if i_ranks is None else " + ".join(f"{wt} * s_velocity[{r}, {k}]" for r, wt in zip(i_ranks, i_weights))
