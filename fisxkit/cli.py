@@ -76,6 +76,16 @@ def _cmd_kernel(args):
     return 0
 
 
+def _cmd_report(args):
+    from .report import accuracy
+    out = args.out or f"out/{__import__('pathlib').Path(args.scene).stem}-accuracy"
+    rows = accuracy(args.scene, out, rungs=args.rungs, repeats=args.repeats, frames=args.frames)
+    ok = sum(r["status"] == "ok" for r in rows)
+    print(f"{ok} of {len(rows)} settings ran; report in {out}/accuracy.md, accuracy.csv, accuracy.png")
+    print(open(f"{out}/accuracy.md").read())
+    return 0
+
+
 def _cmd_bench(args):
     from .bench import main as bench_main
     return bench_main(args)
@@ -169,6 +179,14 @@ def parser():
     k = sub.add_parser("kernel", help="print the fused kernel source generated for a scene")
     k.add_argument("scene")
     k.set_defaults(fn=_cmd_kernel)
+    rp = sub.add_parser("report", help="accuracy: error against run time over a ladder of settings")
+    rp.add_argument("kind", choices=["accuracy"])
+    rp.add_argument("scene")
+    rp.add_argument("--out", help="report folder (default out/<scene>-accuracy)")
+    rp.add_argument("--rungs", type=int, default=4, help="settings per integrator and step controller")
+    rp.add_argument("--repeats", type=int, default=2, help="timed runs per setting; the fastest counts")
+    rp.add_argument("--frames", type=int, help="frames to run (default the scene's)")
+    rp.set_defaults(fn=_cmd_report)
     b = sub.add_parser("bench", help="throughput of the fluid-box workloads in particle-steps per second")
     b.add_argument("--n", type=int, nargs="+", default=[50], help="particles per box edge (N = n^3)")
     b.add_argument("--steps", type=int, default=200)

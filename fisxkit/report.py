@@ -1,0 +1,151 @@
+"""``fisxkit report accuracy``: error against run time (a work-precision report) for a scene.
+
+The scene runs over a ladder of settings for each integrator and step controller: ``fixed``
+with dt halved from the scene's step, ``cfl`` with the safety factor halved from 0.4. Each
+run is compared with a reference: the same scene with velocity Verlet at a fixed step 16
+times finer than the finest rung. Errors, per run:
+
+* ``position_end``: RMS over particles of the position error at the last frame (m);
+* ``position_frames``: the same, averaged over every frame;
+* ``energy``: |E_end - E_ref,end| / |E_ref,0| (kinetic plus the dynamics' potentials);
+* ``momentum_drift``: |P_end - P_0| / (sum m |v|)_0.
+
+Time is the minimum over ``repeats`` runs of the stepping alone (compilation happens in a
+warm-up run and is excluded). Outputs: ``accuracy.csv``, ``accuracy.png`` (log-log error
+against time) and ``accuracy.md`` (the fastest setting for each decade of error).
+"""
+from __future__ import annotations
+
+import copy
+import csv
+import math
+import time
+from pathlib import Path
+
+import numpy as np
+
+from .errors import SimulationFailure
+from .scene.schema import load
+from .simulation import Simulation
+
+SETTINGS = [("semi-implicit-euler", "fixed"), ("velocity-verlet", "fixed"),
+            ("semi-implicit-euler", "cfl"), ("velocity-verlet", "cfl")]
+MEASURES = ("position_end", "position_frames", "energy", "momentum_drift")
+
+
+def _variant(config, method, step, value, frames):
+    c = copy.deepcopy(config)
+    c.integrator.update(method=method, step=step)
+    if step == "fixed":
+        c.integrator["dt"] = value
+    else:
+        c.integrator.update(safety=value, dt=c.time["frame_time"])  # the limits alone set the step
+    c.time["frames"] = frames
+    return c
+
+
+def _energy(sim):
+    return sim.kinetic_energy() + sum(sim.potential_energies().values())
+
+
+def _trajectory(config):
+    """Positions after every frame, final energy and momentum, and the stepping time."""
+    sim = Simulation(config)
+    e0, p0 = _energy(sim), sim.momentum()
+    scale = float(np.sum(sim.state.mass[:, None] * np.abs(sim.velocities))) or 1.0
+    frames = []
+    t0 = time.perf_counter()
+    for _ in range(config.time["frames"]):
+        sim.advance_frame()
+        frames.append(sim.positions.copy())
+    seconds = time.perf_counter() - t0
+    return {"frames": frames, "e0": e0, "energy": _energy(sim), "drift": float(np.linalg.norm(sim.momentum() - p0)) / scale,
+            "seconds": seconds, "steps": sim.state.step}
+
+
+def accuracy(path, out, rungs=4, repeats=2, frames=None):
+    """Run the ladder and write the report into ``out``; returns the rows."""
+    config = load(path)
+    frames = frames or config.time["frames"]
+    dt0 = config.integrator["dt"]
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    finest = dt0 / 2 ** (rungs - 1)
+    ref = _trajectory(_variant(config, "velocity-verlet", "fixed", finest / 16, frames))
+    rows = []
+    for method, step in SETTINGS:
+        for k in range(rungs):
+            value = dt0 / 2 ** k if step == "fixed" else 0.4 / 2 ** k
+            variant = _variant(config, method, step, value, frames)
+            try:
+                _trajectory(variant)  # warm-up: compiles
+                runs = [_trajectory(variant) for _ in range(repeats)]
+            except SimulationFailure as exc:
+                rows.append({"integrator": method, "step": step, "setting": value, "status": "failed",
+                             "message": str(exc).split(";")[0]})
+                continue
+            best = min(runs, key=lambda r: r["seconds"])
+            errors = [float(np.sqrt(np.mean(np.sum((a - b) ** 2, axis=1)))) for a, b in zip(best["frames"], ref["frames"])]
+            rows.append({"integrator": method, "step": step, "setting": value, "status": "ok",
+                         "seconds": best["seconds"], "steps": best["steps"],
+                         "position_end": errors[-1], "position_frames": float(np.mean(errors)),
+                         "energy": abs(best["energy"] - ref["energy"]) / (abs(ref["e0"]) or 1.0),
+                         "momentum_drift": best["drift"]})
+    _write_csv(out / "accuracy.csv", rows)
+    _plot(out / "accuracy.png", rows, config.scene["name"])
+    (out / "accuracy.md").write_text(_summary(rows, config, finest / 16))
+    return rows
+
+
+def _write_csv(path, rows):
+    cols = ["integrator", "step", "setting", "status", "seconds", "steps", *MEASURES, "message"]
+    with open(path, "w", newline="") as fh:
+        w = csv.DictWriter(fh, cols, extrasaction="ignore")
+        w.writeheader()
+        w.writerows(rows)
+
+
+def _plot(path, rows, name):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.5))
+    for ax, measure in zip(axes, ("position_end", "energy")):
+        for method, step in SETTINGS:
+            pts = [(r["seconds"], r[measure]) for r in rows if r["status"] == "ok" and r["integrator"] == method
+                   and r["step"] == step and r[measure] > 0]
+            if pts:
+                x, y = zip(*sorted(pts))
+                ax.loglog(x, y, "o-", label=f"{method}, {step}")
+        ax.set_xlabel("run time (s, compile excluded)")
+        ax.set_ylabel({"position_end": "RMS position error at the end (m)", "energy": "relative energy error"}[measure])
+        ax.grid(True, which="both", alpha=0.3)
+    axes[0].legend(fontsize=8)
+    fig.suptitle(f"work-precision: {name}")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def _summary(rows, config, ref_dt):
+    ok = [r for r in rows if r["status"] == "ok" and r["position_end"] > 0]
+    lines = [f"# Work-precision report: {config.scene['name']}", "",
+             f"Reference: velocity Verlet, fixed dt = {ref_dt:.3g} s; {config.time['frames']} frames of "
+             f"{config.time['frame_time']:g} s. Error: RMS position error at the last frame.", "",
+             "| error at most | fastest setting | run time (s) | error |", "|---|---|---|---|"]
+    if ok:
+        top = math.ceil(math.log10(max(r["position_end"] for r in ok)))
+        low = math.floor(math.log10(min(r["position_end"] for r in ok)))
+        for e in range(top, low - 1, -1):
+            level = 10.0 ** e
+            fit = [r for r in ok if r["position_end"] <= level]
+            if fit:
+                best = min(fit, key=lambda r: r["seconds"])
+                what = (f"{best['integrator']}, {best['step']} "
+                        f"{'dt' if best['step'] == 'fixed' else 'safety'} = {best['setting']:.3g}")
+                lines.append(f"| 1e{e} m | {what} | {best['seconds']:.3g} | {best['position_end']:.2g} |")
+    failed = [r for r in rows if r["status"] != "ok"]
+    if failed:
+        lines += ["", "Failed settings (reported, not crashed):", ""]
+        lines += [f"- {r['integrator']}, {r['step']} {r['setting']:.3g}: {r['message']}" for r in failed]
+    return "\n".join(lines) + "\n"
