@@ -77,6 +77,20 @@ def _cmd_kernel(args):
 
 
 def _cmd_report(args):
+    if args.kind == "stability":
+        from .stability import markdown, suite
+        rows = suite(quick=args.quick)
+        text = markdown(rows)
+        out = args.out or "out/stability.md"
+        __import__("pathlib").Path(out).parent.mkdir(parents=True, exist_ok=True)
+        open(out, "w").write(text)
+        print(text)
+        crashed = [r for r in rows if r["outcome"] == "crashed"]
+        for r in crashed:
+            print(f"CRASHED: {r['case']} ({r['integrator']}, {r['step']}, {r['setting']}): {r['message']}", file=sys.stderr)
+        return 1 if crashed else 0
+    if not args.scene:
+        raise ValueError("report accuracy needs a SCENE")
     from .report import accuracy
     out = args.out or f"out/{__import__('pathlib').Path(args.scene).stem}-accuracy"
     rows = accuracy(args.scene, out, rungs=args.rungs, repeats=args.repeats, frames=args.frames)
@@ -179,10 +193,13 @@ def parser():
     k = sub.add_parser("kernel", help="print the fused kernel source generated for a scene")
     k.add_argument("scene")
     k.set_defaults(fn=_cmd_kernel)
-    rp = sub.add_parser("report", help="accuracy: error against run time over a ladder of settings")
-    rp.add_argument("kind", choices=["accuracy"])
-    rp.add_argument("scene")
-    rp.add_argument("--out", help="report folder (default out/<scene>-accuracy)")
+    rp = sub.add_parser("report", help="accuracy: error against run time over a ladder of settings; "
+                                       "stability: the torture suite")
+    rp.add_argument("kind", choices=["accuracy", "stability"])
+    rp.add_argument("scene", nargs="?", help="accuracy: the scene")
+    rp.add_argument("--quick", action="store_true", help="stability: the quick subset")
+    rp.add_argument("--out", help="accuracy: report folder (default out/<scene>-accuracy); "
+                                  "stability: the Markdown file (default out/stability.md)")
     rp.add_argument("--rungs", type=int, default=4, help="settings per integrator and step controller")
     rp.add_argument("--repeats", type=int, default=2, help="timed runs per setting; the fastest counts")
     rp.add_argument("--frames", type=int, help="frames to run (default the scene's)")
