@@ -22,7 +22,7 @@ SETTINGS = [("semi-implicit-euler", "fixed"), ("velocity-verlet", "fixed"),
 
 
 def _integrator(method, step, dt):
-    extra = {"fixed": "", "cfl": ", safety: 0.2", "fisx": ", scale: 1.0e-3, dt_min: 1.0e-9"}[step]
+    extra = {"fixed": "", "cfl": ", safety: 0.2", "fisx": ", scale: 1.0e-3, dt_min: 1.0e-6"}[step]
     return f"{{method: {method}, step: {step}, dt: {dt}{extra}}}"
 
 
@@ -182,7 +182,7 @@ def markdown(rows) -> str:
     for name, _, sweep, what in CASES:
         if len(sweep) < 2:
             continue
-        for method, step in {(r["integrator"], r["step"]) for r in rows if r["case"] == name}:
+        for method, step in [s for s in SETTINGS if any(r["case"] == name and (r["integrator"], r["step"]) == s for r in rows)]:
             ok = [r["setting"] for r in rows if r["case"] == name and r["integrator"] == method
                   and r["step"] == step and r["outcome"] == "stable"]
             lines.append(f"| {name} | {method} | {step} | {max(ok):g} {what} |" if ok else
