@@ -235,6 +235,16 @@ def _arg_expr(t, a, side_vars):
     return f"c{t.index}_{a}"
 
 
+def _emit_separation(w, depth, x, y, z, cutoff):
+    """dx, dy, dz and d2 from particle i to the point (x, y, z); skip it at or beyond the cutoff."""
+    w(depth, f"dx = xi - {x}")
+    w(depth, f"dy = yi - {y}")
+    w(depth, f"dz = zi - {z}")
+    w(depth, "d2 = dx * dx + dy * dy + dz * dz")
+    w(depth, f"if d2 >= {cutoff}:")
+    w(depth + 1, "continue")
+
+
 def _emit_unit_vector(w, depth, below, fallback):
     """d and u from dx, dy, dz; ``fallback`` (an expression of three values) when d <= below."""
     w(depth, "d = np.sqrt(d2)")
@@ -402,12 +412,7 @@ def _phase_source(w, plan, phase):
     if not half:
         w(dd, "if j == i:")
         w(dd + 1, "continue")
-    w(dd, "dx = xi - s_position[j, 0]")
-    w(dd, "dy = yi - s_position[j, 1]")
-    w(dd, "dz = zi - s_position[j, 2]")
-    w(dd, "d2 = dx * dx + dy * dy + dz * dz")
-    w(dd, "if d2 >= rc2:")
-    w(dd + 1, "continue")
+    _emit_separation(w, dd, "s_position[j, 0]", "s_position[j, 1]", "s_position[j, 2]", "rc2")
     if geometry:
         w(dd, "if (geom_i_ or s_geom_node[j] >= 0) and node_i_ != s_node[j]:")
         w(dd + 1, "continue  # a geometry vertex: the pair meets through the shadow instead")
@@ -527,12 +532,7 @@ def _emit_shadow(w, d, plan, sterms, outputs, kind, need):
         w(d, f"px, py, pz, tt, region = _seg(xi, yi, zi, {coords})")
         w(d, "wa = 1.0 - tt")
         weights = ["wa", "tt"]
-    w(d, "dx = xi - px")
-    w(d, "dy = yi - py")
-    w(d, "dz = zi - pz")
-    w(d, "d2 = dx * dx + dy * dy + dz * dz")
-    w(d, "if d2 >= sh2:")
-    w(d + 1, "continue")
+    _emit_separation(w, d, "px", "py", "pz", "sh2")
     if faces:
         w(d, "if not _face_counts(f, region, xi, yi, zi, px, py, pz, tri, fv_start, fv_items, s_position, rank):")
         fallback = f"_normal({coords})"
