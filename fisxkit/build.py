@@ -193,5 +193,8 @@ def build(config, registry):
     state.velocity[state.fixed] = 0.0
     tables = {name: {col: np.concatenate([p[col] for p in parts]) for col in parts[0]}
               for name, parts in topology.items()}
-    model = Model(config, dynamics, tables, [n.path for n in config.nodes], materials, fields)
+    defaults = field_defaults(config, registry)
+    per_material = {m: {name: config.materials[m].get(name) if config.materials[m].get(name) is not None else value
+                        for name, value in defaults.items()} for m in materials}
+    model = Model(config, dynamics, tables, [n.path for n in config.nodes], materials, fields, per_material)
     return model, state

@@ -5,7 +5,7 @@ with dt halved from the scene's step, ``cfl`` with the safety factor halved from
 run is compared with a reference: the same scene with velocity Verlet at a fixed step 16
 times finer than the finest rung. Errors, per run:
 
-* ``position_end``: RMS over particles of the position error at the last frame (m);
+* ``position_end``: RMS over the free (not fixed) particles of the position error at the last frame (m);
 * ``position_frames``: the same, averaged over every frame;
 * ``energy``: |E_end - E_ref,end| / |E_ref,0| (kinetic plus the dynamics' potentials);
 * ``momentum_drift``: |P_end - P_0| / (sum m |v|)_0.
@@ -26,6 +26,7 @@ import numpy as np
 
 from .errors import SimulationFailure
 from .scene.schema import load
+from .reference import SOLUTIONS
 from .simulation import Simulation
 
 SETTINGS = [("semi-implicit-euler", "fixed"), ("velocity-verlet", "fixed"),
@@ -63,6 +64,15 @@ def _trajectory(config):
             "seconds": seconds, "steps": sim.state.step}
 
 
+def _analytic(config, frames):
+    """The declared analytic solution at every frame end, in the shape of :func:`_trajectory`."""
+    sim = Simulation(config)
+    exact = SOLUTIONS[config.reference["solution"]](sim)
+    e0 = _energy(sim)
+    dt = config.time["frame_time"]
+    return {"frames": [exact(dt * (k + 1)) for k in range(frames)], "e0": e0, "energy": e0}
+
+
 def accuracy(path, out, rungs=4, repeats=2, frames=None):
     """Run the ladder and write the report into ``out``; returns the rows."""
     config = load(path)
@@ -71,7 +81,12 @@ def accuracy(path, out, rungs=4, repeats=2, frames=None):
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     finest = dt0 / 2 ** (rungs - 1)
-    ref = _trajectory(_variant(config, "velocity-verlet", "fixed", finest / 16, frames))
+    solution = config.reference.get("solution")
+    ref = _analytic(config, frames) if solution else \
+        _trajectory(_variant(config, "velocity-verlet", "fixed", finest / 16, frames))
+    reference = f"the analytic solution {solution}" if solution else \
+        f"velocity Verlet, fixed dt = {finest / 16:.3g} s"
+    free = ~Simulation(config).state.fixed  # fixed geometry has no error to average in
     rows = []
     for method, step in SETTINGS:
         for k in range(rungs):
@@ -85,7 +100,8 @@ def accuracy(path, out, rungs=4, repeats=2, frames=None):
                              "message": str(exc).split(";")[0]})
                 continue
             best = min(runs, key=lambda r: r["seconds"])
-            errors = [float(np.sqrt(np.mean(np.sum((a - b) ** 2, axis=1)))) for a, b in zip(best["frames"], ref["frames"])]
+            errors = [float(np.sqrt(np.mean(np.sum((a[free] - b[free]) ** 2, axis=1))))
+                      for a, b in zip(best["frames"], ref["frames"])]
             rows.append({"integrator": method, "step": step, "setting": value, "status": "ok",
                          "seconds": best["seconds"], "steps": best["steps"],
                          "position_end": errors[-1], "position_frames": float(np.mean(errors)),
@@ -93,7 +109,7 @@ def accuracy(path, out, rungs=4, repeats=2, frames=None):
                          "momentum_drift": best["drift"]})
     _write_csv(out / "accuracy.csv", rows)
     _plot(out / "accuracy.png", rows, config.scene["name"])
-    (out / "accuracy.md").write_text(_summary(rows, config, finest / 16))
+    (out / "accuracy.md").write_text(_summary(rows, config, reference, frames))
     return rows
 
 
@@ -127,10 +143,10 @@ def _plot(path, rows, name):
     plt.close(fig)
 
 
-def _summary(rows, config, ref_dt):
+def _summary(rows, config, reference, frames):
     ok = [r for r in rows if r["status"] == "ok" and r["position_end"] > 0]
     lines = [f"# Work-precision report: {config.scene['name']}", "",
-             f"Reference: velocity Verlet, fixed dt = {ref_dt:.3g} s; {config.time['frames']} frames of "
+             f"Reference: {reference}; {frames} frames of "
              f"{config.time['frame_time']:g} s. Error: RMS position error at the last frame.", "",
              "| error at most | fastest setting | run time (s) | error |", "|---|---|---|---|"]
     if ok:

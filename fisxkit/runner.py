@@ -177,6 +177,7 @@ class Runner:
             "totals": {"frames": sim.state.frame, "frames_this_run": sim.state.frame - self.start_frame,
                        "steps": sim.state.step, "steps_this_run": steps, "time": sim.state.time,
                        "particles": sim.state.n, "wall_seconds": wall, "particle_steps_per_second": pps},
+            "particles": {"now": sim.state.n, "next_id": int(sim.state.next_id), **sim.ctx.ledger},
             "integrator": sim.config.integrator["method"], "step_controller": sim.config.integrator["step"],
             "steps_limited_by": dict(sim.stepper.counts),
             "timings": {k: {"seconds": v, "ms_per_step": 1e3 * v / steps if steps else None}

@@ -13,8 +13,9 @@ Step order (every step)::
     6. integrate (semi-implicit Euler: v += dt F/m, x += dt v; or velocity Verlet: half kick,
        drift, and the closing half kick after the next force pass; fixed particles never
        move), then advance other fields from their rates (temperature += dt heat / capacity)
-    7. controllers at "end-of-step"
-    8. time += dt; at a frame's end, controllers at "end-of-frame", then outputs (runner)
+    7. time += dt; controllers at "end-of-step" (emitters and sinks add and remove particles
+       here; the backend follows the new count)
+    8. at a frame's end, controllers at "end-of-frame", then outputs (runner)
 """
 from __future__ import annotations
 
@@ -31,16 +32,18 @@ from .scene import schema
 from .stepping import make_step_controller
 
 POINTS = ("start-of-step", "after-forces", "end-of-step", "end-of-frame")
+PARTICLE_COLUMNS = ("a", "b", "c")  # columns of the topology tables that hold particle indices
 
 
 class Context:
-    """What a controller may touch: the state, the model's dynamics, time and step, and a
-    random generator seeded from the scene (deterministic)."""
+    """What a controller may touch: the state, the model's dynamics, time and step, random
+    generators seeded from the scene (deterministic), and adding and removing particles."""
 
     def __init__(self, sim):
         self._sim = sim
         self.rng = np.random.default_rng(sim.config.scene["seed"] + 1)
         self.dt = 0.0
+        self.ledger = {"emitted": 0, "emitted_mass": 0.0, "removed": 0, "removed_mass": 0.0}
 
     @property
     def state(self):
@@ -48,7 +51,13 @@ class Context:
 
     @property
     def time(self):
+        """Simulated time: the step's start before the step, its end at ``end-of-step``."""
         return self._sim.state.time
+
+    @property
+    def config(self):
+        """The validated scene (read only)."""
+        return self._sim.config
 
     @property
     def material_names(self) -> list:
@@ -58,10 +67,50 @@ class Context:
     def node_paths(self) -> list:
         return self._sim.model.node_paths
 
-    def set_constants(self, dynamic: str, **values):
-        """Change kernel constants of a declared dynamic (takes effect next force pass)."""
-        self._sim.model.dynamic(dynamic).constants.update(values)
-        self._sim.backend.update_params()
+    @property
+    def fields(self) -> dict:
+        """Default value of every plugin field for each material: {material: {field: value}}."""
+        return self._sim.model.material_fields
+
+    def rng_for(self, *key) -> np.random.Generator:
+        """A generator that depends only on the scene's seed and ``key`` (e.g. a controller's
+        index and an event number): the same draws on a resumed run."""
+        return np.random.default_rng([self._sim.config.scene["seed"], *key])
+
+    def node_index(self, path: str) -> int:
+        """Index of a node in ``node_paths``, added (for particles a controller makes) if new."""
+        paths = self._sim.model.node_paths
+        if path not in paths:
+            paths.append(path)
+        return paths.index(path)
+
+    def select(self, nodes=None, materials=None, ids=None) -> np.ndarray:
+        """Indices of the particles in any of ``nodes`` (paths; children included), of any of
+        ``materials`` and with any of ``ids``; a criterion left out selects all."""
+        s = self.state
+        mask = np.ones(s.n, bool)
+        if nodes:
+            paths = self.node_paths
+            want = [i for i, p in enumerate(paths) if any(p == q or p.startswith(q.rstrip("/") + "/") for q in nodes)]
+            mask &= np.isin(s.node, want)
+        if materials:
+            mask &= np.isin(s.material, [self.material_names.index(m) for m in materials])
+        if ids is not None:
+            mask &= np.isin(s.id, ids)
+        return np.nonzero(mask)[0]
+
+    def removable(self) -> np.ndarray:
+        """Mask of particles a controller may remove: free ones no binder, face or cylinder uses."""
+        return ~self.state.fixed & ~self._sim.bound_mask()
+
+    def add_particles(self, values: dict) -> np.ndarray:
+        """Append free particles (``values``: position, velocity, radius, mass, material, node and
+        any field; fields left out take their material's default); returns their indices."""
+        return self._sim.add_particles(values)
+
+    def remove_particles(self, drop) -> int:
+        """Remove the particles of mask ``drop`` (only :meth:`removable` ones); returns how many."""
+        return self._sim.remove_particles(drop)
 
 
 class Simulation:
@@ -78,11 +127,15 @@ class Simulation:
         self.timings = self.backend.timings  # one table for the whole step
         self.ctx = Context(self)
         self.controllers = {p: [] for p in POINTS}
+        self.controller_list = []
         for name, params in config.controllers:
             spec = self.registry.get("controller", name)
             ctl = load(spec.kernel, spec)(params, self.ctx)  # parameters were checked by validation
+            self.controller_list.append(ctl)
             for point in spec.at:
                 self.controllers[point].append(ctl)
+        self._bound = None  # particles the topology tables use (never removed)
+        self._unkicked = None  # velocity Verlet: first particle added since the last force pass
         self.max_move = config.integrator["max_move"]
         self.verlet = config.integrator["method"] == "velocity-verlet"
         self._open = 0.0  # velocity Verlet: the last step's dt while its closing half kick is pending
@@ -124,9 +177,9 @@ class Simulation:
         self.timings.tick("step size, check, integrate", t0)
         self.backend.advance(s, dt)
         self.ctx.dt = dt
-        self._run_controllers("end-of-step")
         s.time += dt
         s.step += 1
+        self._run_controllers("end-of-step")
         self.last_dt = dt
         self.dt_range[0] = min(self.dt_range[0], dt)
         self.dt_range[1] = max(self.dt_range[1], dt)
@@ -152,10 +205,72 @@ class Simulation:
         self.compute_seconds += _time.perf_counter() - t0
 
     def _close(self):
-        """Velocity Verlet: the second half kick of the last step, with the forces just computed."""
+        """Velocity Verlet: the second half kick of the last step, with the forces just computed
+        (not for particles added since: their velocity is already at the current time)."""
         if self._open:
-            integrate.kick(self.state.velocity, self.state.force, self.state.inv_mass, 0.5 * self._open)
+            s, m = self.state, self._unkicked
+            integrate.kick(s.velocity[:m], s.force[:m], s.inv_mass[:m], 0.5 * self._open)
             self._open = 0.0
+        self._unkicked = None
+
+    # -- a changing particle count --------------------------------------------------
+    def bound_mask(self) -> np.ndarray:
+        if self._bound is None or len(self._bound) != self.state.n:
+            bound = np.zeros(self.state.n, bool)
+            for table in self.model.tables.values():
+                for col in PARTICLE_COLUMNS:
+                    if col in table:
+                        bound[table[col]] = True
+            self._bound = bound
+        return self._bound
+
+    def particles_changed(self, remap):
+        """Particles were removed or replaced (``remap``: old index -> new, -1 if gone): every
+        structure indexed by particle follows."""
+        self._bound = None
+        self.backend.resize(self.state, remap)
+
+    def add_particles(self, values: dict) -> np.ndarray:
+        s = self.state
+        k = len(values["position"])
+        if k == 0:
+            return np.zeros(0, np.int64)
+        start = s.n
+        material = np.broadcast_to(values["material"], (k,))
+        full = {name: np.broadcast_to(v, (k,) + s.arrays[name].shape[1:]) for name, v in values.items()}
+        names = self.model.material_names
+        for name in self.model.material_fields.get(names[0], {}) if names else ():
+            if name not in full:
+                full[name] = np.array([self.model.material_fields[names[m]][name] for m in material])
+        full["fixed"] = np.zeros(k, bool)
+        full["inv_mass"] = 1.0 / full["mass"]
+        idx = s.append(full)
+        self.backend.resize(s)
+        if self._open and self._unkicked is None:
+            self._unkicked = start
+        self.ctx.ledger["emitted"] += k
+        self.ctx.ledger["emitted_mass"] += float(np.sum(s.mass[idx]))
+        return idx
+
+    def remove_particles(self, drop) -> int:
+        s = self.state
+        drop = np.asarray(drop, bool)
+        if not drop.any():
+            return 0
+        if (drop & ~self.ctx.removable()).any():
+            raise ValueError("only free particles that no binder, face or cylinder uses can be removed")
+        count, mass = int(drop.sum()), float(np.sum(s.mass[drop]))
+        if self._unkicked is not None:
+            self._unkicked = int((~drop[:self._unkicked]).sum())
+        remap = s.remove(drop)
+        for table in self.model.tables.values():
+            for col in PARTICLE_COLUMNS:
+                if col in table:
+                    table[col][...] = remap[table[col]]
+        self.particles_changed(remap)
+        self.ctx.ledger["removed"] += count
+        self.ctx.ledger["removed_mass"] += mass
+        return count
 
     def synchronize(self):
         """Bring velocities to the current time (velocity Verlet leaves them half a step behind

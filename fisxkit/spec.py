@@ -12,7 +12,7 @@ from typing import Any
 
 REQUIRED = object()  # sentinel default: the scene must give the parameter
 
-PARAM_TYPES = ("float", "int", "bool", "vec3", "choice", "str", "path", "list", "mapping")
+PARAM_TYPES = ("float", "int", "bool", "vec3", "choice", "str", "path", "list", "mapping", "signal")
 
 
 @dataclass(frozen=True)
@@ -146,6 +146,16 @@ class ControllerSpec(PluginSpec):
 
     kind: str = "controller"
     at: tuple = ("end-of-step",)
+
+
+@dataclass(frozen=True)
+class SceneInfo:
+    """What a controller's ``check(params, scene)`` may look at: names declared in the scene."""
+
+    materials: dict  # name -> validated parameters (radius, mass, density, fields)
+    nodes: list  # node paths, e.g. "/tank/lid"
+    dynamics: list
+    fields: frozenset  # particle fields the declared dynamics bring, with the core ones
 
 
 @dataclass(frozen=True)

@@ -21,3 +21,5 @@ nodes:
 
 dynamics:
   binders: {}
+
+reference: {solution: harmonic-pair}   # the report compares with the exact solution

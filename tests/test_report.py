@@ -2,6 +2,12 @@
 import csv
 from pathlib import Path
 
+import numpy as np
+import pytest
+
+from conftest import scene
+from fisxkit.errors import SceneError
+from fisxkit.reference import harmonic_pair
 from fisxkit.report import accuracy
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -23,3 +29,48 @@ def test_accuracy_report_on_the_oscillator(tmp_path):
     table = list(csv.DictReader(open(tmp_path / "accuracy.csv")))
     assert len(table) == 12 and table[0]["integrator"] == "semi-implicit-euler"
     assert "| error at most | fastest setting |" in (tmp_path / "accuracy.md").read_text()
+
+
+def pair(extra="", damping=0.0, velocities="[[0, 0, 1.0], [0.5, 0, 1.0]]"):
+    return scene(f"""
+        scene: {{name: pair}}
+        time: {{frames: 3, frame_time: 0.1}}
+        integrator: {{method: velocity-verlet, step: fixed, dt: 1.0e-5}}
+        materials: {{m: {{radius: 0.1, mass: 1.0}}}}
+        nodes:
+          - {{name: pair, kind: particles, material: m, points: [[0, 0, 0], [1.0, 0, 0]], masses: [1.0, 2.0],
+             velocities: {velocities},
+             binders: {{connect: pairs, pairs: [[0, 1]], rest: 0.8, stiffness: 100.0, damping: {damping}}}}}
+        dynamics:
+          binders: {{}}
+          gravity: {{g: [0, 0, -9.81]}}{extra}
+        reference: {{solution: harmonic-pair}}
+        """, file="pair.yaml")
+
+
+def test_harmonic_pair_is_exact_in_gravity_with_a_moving_centre():
+    sim = pair()
+    exact = harmonic_pair(sim)
+    for k in range(1, 4):
+        sim.advance_frame()
+        # velocity Verlet at dt = 1e-5: error ~ (omega dt)^2 * amplitude, far below 1e-8 m
+        assert np.abs(sim.positions - exact(0.1 * k)).max() < 1e-8
+    assert sim.positions[0, 2] < 0  # it did fall: gravity is in the solution
+
+
+@pytest.mark.parametrize("kwargs,message", [
+    ({"damping": 0.5}, "harmonic-pair needs an undamped binder (damping: 0) between two free particles"),
+    ({"extra": "\n          repulsion: {}"}, "harmonic-pair allows only the binders and gravity dynamics; remove repulsion"),
+    ({"velocities": "[[0, 0, 0], [0, 1.0, 0]]"},
+     "harmonic-pair needs the initial relative velocity along the binder (the motion stays on a line)"),
+])
+def test_harmonic_pair_refuses_a_scene_it_does_not_solve(kwargs, message):
+    with pytest.raises(SceneError) as err:
+        harmonic_pair(pair(**kwargs))
+    assert str(err.value).endswith(f"reference: key 'solution': {message}")
+    assert str(err.value).startswith("pair.yaml:")
+
+
+def test_report_uses_the_declared_analytic_reference(tmp_path):
+    accuracy(ROOT / "scenes" / "oscillator.yaml", tmp_path, rungs=2, repeats=1, frames=2)
+    assert "Reference: the analytic solution harmonic-pair; 2 frames" in (tmp_path / "accuracy.md").read_text()

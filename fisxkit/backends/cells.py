@@ -49,18 +49,20 @@ class CellList:
     """Rebuilt every step: ``order[s]`` is the state index of sorted particle ``s`` (``rank`` the
     inverse); particles of cell ``c`` are ``cell_start[c]:cell_start[c+1]`` in sorted order."""
 
-    def __init__(self, n):
-        self.cell = np.empty(n, np.int64)
-        self.order = np.empty(n, np.int64)
-        self.scell = np.empty(n, np.int64)
-        self.rank = np.empty(n, np.int64)  # sorted position of each state index
+    def __init__(self):
+        self._room = np.empty((4, 0), np.int64)  # cell, order, scell, rank; grown by doubling
         self.cell_start = np.zeros(2, np.int64)
         self.origin = np.zeros(3)
+        self.cell = self.order = self.scell = self.rank = self._room[0]
         self.dims = (1, 1, 1)
         self.size = 1.0
 
     def build(self, pos, reach):
         n = pos.shape[0]
+        if n > self._room.shape[1]:
+            self._room = np.empty((4, max(n, 2 * self._room.shape[1])), np.int64)
+        if len(self.order) != n:
+            self.cell, self.order, self.scell, self.rank = (a[:n] for a in self._room)
         lo, hi = _bounds(pos)
         extent = np.maximum(hi - lo, 1e-12)
         size = max(reach, 1e-12)

@@ -26,47 +26,61 @@ class SingleScope:
         self.model = model
         self.plan = fusion.plan(model, state)
         self.kernels = fusion.compile_module(self.plan, model.tables)
-        self.cells = CellList(state.n)
+        self.cells = CellList()
         self.timings = Timings()
         self.labels = {p: f"pairs, phase {p} ({', '.join([t.bound.spec.name for t in terms] + [model.dynamics[i].spec.name for i in self.plan.shadows.get(p, {}).values()])})"
                        for p, terms in self.plan.phases.items()}
         self.accumulators = sorted({o.name for d in model.dynamics for o in d.spec.all_outputs()} | {"force"})
-        self._bonds = {t.key: _bond_csr(model.tables[t.bound.spec.table], state.n) for t in self.plan.bonds}
-        self._shadow = {}  # static shadow geometry: vertex tables and vertex -> cells lists
+        self._shadow = {}  # shadow geometry: vertex tables and vertex -> cells lists
         self._static_geometry = {}  # "tri"/"seg": whether every vertex is fixed
         self._binned = {}  # "fc"/"sc": (grid key, binning) of the last step
-        kinds = {k for ks in self.plan.shadows.values() for k in ks}
+        self.kinds = {k for ks in self.plan.shadows.values() for k in ks}
         self.static = {}  # per-particle arrays the kernels read that are not state fields
-        if kinds:
-            geom = np.full(state.n, -1, np.int64)  # node of the geometry a particle is a vertex of
-            active = {"faces": "faces" in kinds, "cylinders": bool(kinds & {"cylinders", "cylinder_pairs"})}
+        self._sorted = {}
+        self._buffers = {}
+        self.resize(state)
+        self.update_params()
+
+    def resize(self, state, remap=None):
+        """Follow a change in the particle count. Per-particle arrays are sized to the state's
+        capacity, so added particles need nothing here unless the store grew; removal (``remap``
+        given: old index -> new) rebuilds what is indexed by particle (bonds, geometry vertices)."""
+        cap = state.capacity
+        if remap is None and getattr(self, "_capacity", None) == cap:
+            return
+        self._capacity = cap
+        model = self.model
+        self._bonds = {t.key: _bond_csr(model.tables[t.bound.spec.table], cap) for t in self.plan.bonds}
+        self._binned.clear()
+        if self.kinds:
+            geom = np.full(cap, -1, np.int64)  # node of the geometry a particle is a vertex of
+            active = {"faces": "faces" in self.kinds, "cylinders": bool(self.kinds & {"cylinders", "cylinder_pairs"})}
             for table, cols in (("faces", "abc"), ("cylinders", "ab")):
                 if active[table] and table in model.tables:
                     for col in cols:
                         geom[model.tables[table][col]] = model.tables[table]["node"]
             self.static["geom_node"] = geom
-        if "faces" in kinds:
+        if "faces" in self.kinds:
             t = model.tables["faces"]
             tri = np.stack([t["a"], t["b"], t["c"]], axis=1)
-            fv_start, fv_items = vertex_lists(tri, state.n)
+            fv_start, fv_items = vertex_lists(tri, cap)
             self._shadow.update(tri=tri, tri_node=t["node"], fv_start=fv_start, fv_items=fv_items)
             self._static_geometry["tri"] = bool(np.all(state.fixed[tri]))
-        if kinds & {"cylinders", "cylinder_pairs"}:
+        if self.kinds & {"cylinders", "cylinder_pairs"}:
             t = model.tables["cylinders"]
             seg = np.stack([t["a"], t["b"]], axis=1)
-            sv_start, sv_items = vertex_lists(seg, state.n)
+            sv_start, sv_items = vertex_lists(seg, cap)
             self._shadow.update(seg=seg, seg_node=t["node"], sv_start=sv_start, sv_items=sv_items)
             self._static_geometry["seg"] = bool(np.all(state.fixed[seg]))
-        self._sorted = {}
-        self._buffers = {}
         for phase, terms in self.plan.phases.items():
             for f in getattr(self.kernels, f"GATHER_phase{phase}"):
-                arr = self.static[f] if f in self.static else state.arrays[f]
-                self._sorted.setdefault(f, np.empty_like(arr))
+                arr = self.static[f] if f in self.static else state._store[f]
+                if f not in self._sorted or len(self._sorted[f]) != cap:
+                    self._sorted[f] = np.empty((cap,) + arr.shape[1:], arr.dtype)
             if getattr(self.kernels, f"HALF_phase{phase}"):
                 for o in self.plan.outputs(terms):
-                    shape = (self.nchunks, state.n) + tuple(o.shape)
-                    self._buffers.setdefault(o.name, np.zeros(shape))
+                    if o.name not in self._buffers or self._buffers[o.name].shape[1] != cap:
+                        self._buffers[o.name] = np.zeros((self.nchunks, cap) + tuple(o.shape))
         self.update_params()
 
     def update_params(self):
@@ -126,7 +140,8 @@ class SingleScope:
             c = self.cells
             for phase, terms in self.plan.phases.items():
                 gather = getattr(k, f"GATHER_phase{phase}")
-                getattr(k, f"gather_phase{phase}")(c.order, *(self.static.get(f, state.arrays.get(f)) for f in gather),
+                getattr(k, f"gather_phase{phase}")(c.order, *(self.static[f][:n] if f in self.static else state.arrays[f]
+                                                      for f in gather),
                                                     *(self._sorted[f] for f in gather))
                 env = dict(n=n, nchunks=self.nchunks, order=c.order, scell=c.scell, cell_start=c.cell_start,
                            nx=c.dims[0], ny=c.dims[1], nz=c.dims[2], rc2=rc * rc, **self.params)

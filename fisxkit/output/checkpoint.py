@@ -13,8 +13,10 @@ FORMAT = 1
 def write_checkpoint(path, sim, extra=None):
     path = Path(path)
     s = sim.state
-    meta = {"format": FORMAT, "time": s.time, "step": s.step, "frame": s.frame,
-            "scene_hash": sim.config.text_hash, "scene": sim.config.scene["name"], **(extra or {})}
+    meta = {"format": FORMAT, "time": s.time, "step": s.step, "frame": s.frame, "next_id": s.next_id,
+            "scene_hash": sim.config.text_hash, "scene": sim.config.scene["name"], "ledger": sim.ctx.ledger,
+            "controllers": [c.state() if hasattr(c, "state") else None for c in sim.controller_list],
+            **(extra or {})}
     arrays = {f"state/{k}": v for k, v in s.arrays.items()}
     for table, cols in sim.model.tables.items():
         arrays.update({f"table/{table}/{c}": v for c, v in cols.items()})
@@ -41,21 +43,31 @@ def read_checkpoint(path):
 
 
 def restore(sim, path):
-    """Load a checkpoint into ``sim`` (same scene): state arrays, time and counters."""
+    """Load a checkpoint into ``sim`` (same scene): state arrays (whatever the particle count
+    now), tables, time, counters and the controllers' own state."""
     meta, arrays, tables = read_checkpoint(path)
     s = sim.state
-    def same(mine, theirs):
+    def same(mine, theirs, rows=True):
         return set(mine) == set(theirs) and all(
-            mine[k].shape == theirs[k].shape and mine[k].dtype == theirs[k].dtype for k in mine)
-    if (not same(s.arrays, arrays) or set(tables) != set(sim.model.tables)
-            or not all(same(sim.model.tables[t], cols) for t, cols in tables.items())
-            or not {"time", "step", "frame"} <= set(meta)):
-        raise ValueError(f"{path} holds other particles, fields or topology than the scene builds; "
+            mine[k].shape[rows:] == theirs[k].shape[rows:] and mine[k].dtype == theirs[k].dtype for k in mine)
+    ns = {len(v) for v in arrays.values()}
+    if (not same(s.arrays, arrays, rows=True) or len(ns) > 1 or set(tables) != set(sim.model.tables)
+            or not all(same(sim.model.tables[t], cols, rows=False) for t, cols in tables.items())
+            or not {"time", "step", "frame"} <= set(meta)
+            or len(meta.get("controllers", sim.controller_list)) != len(sim.controller_list)):
+        raise ValueError(f"{path} holds other particles, fields, topology or controllers than the scene builds; "
                          f"run without --resume to start afresh")
+    s.resize(ns.pop() if ns else 0)
     for k, v in arrays.items():
         s.arrays[k][...] = v
     for table, cols in tables.items():
         for c, v in cols.items():
             sim.model.tables[table][c][...] = v
     s.time, s.step, s.frame = meta["time"], meta["step"], meta["frame"]
+    s.next_id = meta.get("next_id", int(s.id.max()) + 1 if s.n else 0)
+    sim.ctx.ledger.update(meta.get("ledger", {}))
+    for ctl, saved in zip(sim.controller_list, meta.get("controllers", [])):
+        if saved is not None:
+            ctl.restore(saved)
+    sim.particles_changed(np.arange(s.n))
     return meta

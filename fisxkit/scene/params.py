@@ -6,6 +6,7 @@ import math
 from numbers import Integral, Real
 
 from ..errors import Problem
+from ..signal import parse as parse_signal
 from ..spec import REQUIRED, Param
 
 
@@ -103,6 +104,18 @@ class Checker:
             if not isinstance(value, dict):
                 return bad()
             return value
+        elif t == "signal":
+            try:
+                sig = parse_signal(value)
+            except ValueError as exc:
+                self.add(path, where, p.name, f"{exc}{_unit(p) and f' (values in{_unit(p)})'}")
+                return None
+            lo, hi = sig.bounds
+            if p.min is not None and (lo < p.min or (p.open_min and lo == p.min)):
+                op = ">" if p.open_min else ">="
+                self.add(path, where, p.name, f"expected values {op} {p.min:g}{_unit(p)}, but it reaches {lo:g}")
+                return None
+            return sig
         if p.min is not None and (value < p.min or (p.open_min and value == p.min)):
             op = ">" if p.open_min else ">="
             self.add(path, where, p.name, f"expected a value {op} {p.min:g}{_unit(p)}, got {value!r}")
@@ -121,7 +134,7 @@ def _describe(p: Param) -> str:
     names = {"float": "a number", "int": "an integer", "bool": "true or false",
              "vec3": "a list of three numbers [x, y, z]", "str": "a text", "path": "a file path",
              "choice": "one of: " + ", ".join(map(str, p.choices)), "list": "a list",
-             "mapping": "a mapping"}
+             "mapping": "a mapping", "signal": "a number or a time function (keyframes, sine, exponential)"}
     text = names[p.type]
     if p.min is not None:
         text += f" {'>' if p.open_min else '>='} {p.min:g}"

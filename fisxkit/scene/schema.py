@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import SceneError
-from ..spec import Param
+from ..spec import Param, SceneInfo
 from .params import Checker, _kind, did_you_mean
 from .yamlmarks import load_marked
 from ..registry import load as load_plugin
@@ -22,12 +22,14 @@ from ..state import CORE_FIELDS, INDEX_FIELDS
 CORE_FIELD_NAMES = {f.name for f in CORE_FIELDS} | set(INDEX_FIELDS)
 
 SECTIONS = ("scene", "time", "integrator", "backend", "materials", "nodes", "dynamics",
-            "controllers", "output")
+            "controllers", "output", "reference")
 
 SCENE = (
     Param("name", "str", None, doc="scene name (default: the file's stem); names the output folder out/<name>"),
     Param("description", "str", "", doc="what the scene shows"),
     Param("seed", "int", 0, min=0, doc="seed of every random choice (jitter, emitters)"),
+    Param("max_particles", "int", None, min=1, doc="particle budget: emitters skip shots that would take the "
+          "scene beyond this many particles"),
 )
 TIME = (
     Param("frames", "int", 100, min=1, doc="number of frames to run"),
@@ -83,6 +85,11 @@ OUTPUT = (
     Param("vtp", "bool", True, doc="write frames/frame_NNNNN.vtp and series.pvd"),
     Param("checkpoint_every", "int", 1, min=1, doc="write checkpoint.npz every this many frames"),
 )
+REFERENCE = (
+    Param("solution", "choice", None, choices=("harmonic-pair",),
+          doc="analytic solution the accuracy report compares with (default: a run 16x finer); harmonic-pair: "
+              "two particles joined by one undamped binder, optionally in gravity"),
+)
 CONTROLLER_KEYS = ("type",)
 
 
@@ -119,6 +126,7 @@ class SceneConfig:
     dynamics: dict  # name -> params, in declaration order
     controllers: list  # (name, params)
     output: dict
+    reference: dict = field(default_factory=dict)
     raw: dict = field(repr=False, default_factory=dict)
     marked: object = field(repr=False, default=None, compare=False)  # the parsed file's line marks
 
@@ -168,6 +176,7 @@ def validate(text: str, file: str = "<scene>", registry=None) -> SceneConfig:
         rest = {k: v for k, v in backend_raw.items() if k not in ("type", "threads")}
         backend.update(c.params(rest, spec.params, ("backend",), "backend", extra=tuple(rest)))  # unknown keys: above
     output = section("output", OUTPUT)
+    reference = section("reference", REFERENCE)
     dynamics, bad_dynamics = _dynamics(c, data.get("dynamics"), reg)
     fields = field_params(reg, dynamics)
     for name in reg.names("dynamic"):
@@ -179,10 +188,10 @@ def validate(text: str, file: str = "<scene>", registry=None) -> SceneConfig:
                     c.field_owners.setdefault(f.name, []).append(name)
     materials, bad_materials = _materials(c, data.get("materials"), fields)
     nodes = _nodes(c, data.get("nodes"), reg, materials, dynamics, (bad_materials, bad_dynamics), fields)
-    controllers = _controllers(c, data.get("controllers"), reg, dynamics, materials)
+    controllers = _controllers(c, data.get("controllers"), reg, dynamics, materials, nodes)
     scene["name"] = scene.get("name") or Path(file).stem
     config = SceneConfig(file, hashlib.sha256(text.encode()).hexdigest(), scene, time, integrator, backend,
-                         materials, nodes, dynamics, controllers, output, data, marked)
+                         materials, nodes, dynamics, controllers, output, reference, data, marked)
     # geometry: run each generator and topology builder (numpy only; nothing is compiled) on every
     # node that checked out, so a binder naming a particle the node lacks is found here too
     from ..build import make_particles
@@ -264,7 +273,7 @@ def _dynamics(c, value, reg):
     return out, bad
 
 
-def _controllers(c, value, reg, dynamics, materials):
+def _controllers(c, value, reg, dynamics, materials, nodes):
     if value is None:
         return []
     if not isinstance(value, list):
@@ -305,7 +314,7 @@ def _controllers(c, value, reg, dynamics, materials):
             check = getattr(load_plugin(spec.kernel, spec), "check", None)
             try:
                 if check is not None:
-                    check(params, list(materials))
+                    check(params, SceneInfo(materials, [n.path for n in nodes], list(dynamics), frozenset(have)))
             except ValueError as exc:
                 key = getattr(exc, "key", "")
                 c.add(path + ((key,) if key else ()), where, key, str(exc))

@@ -6,7 +6,7 @@ from fisxkit.errors import ParamError
 
 class TemperatureViscosity:
     @staticmethod
-    def check(params, materials):
+    def check(params, scene):
         """Parameter checks beyond types, run by scene validation."""
         table, curve = params["table"], params["curve"]
         if (table is None) == (curve is None):
@@ -27,10 +27,10 @@ class TemperatureViscosity:
             for key in ("reference_viscosity", "reference_temperature"):
                 if params[key] is None:
                     raise ParamError("curve", f"curve {curve!r} needs {key}")
-        unknown = [m for m in params["materials"] or () if m not in materials]
+        unknown = [m for m in params["materials"] or () if m not in scene.materials]
         if unknown:
             raise ParamError("materials", f"unknown material{'s' * (len(unknown) > 1)} "
-                                          f"{', '.join(map(str, unknown))}; declared: {', '.join(materials)}")
+                                          f"{', '.join(map(str, unknown))}; declared: {', '.join(scene.materials)}")
 
     def __init__(self, params, ctx):
         self.params = params

@@ -23,7 +23,7 @@ def _walls(pos, vel, inv_mass, lo, hi):
 
 class Walls:
     @staticmethod
-    def check(params, materials):
+    def check(params, scene):
         if any(hi <= lo for lo, hi in zip(params["min"], params["max"])):
             raise ParamError("max", f"max must exceed min on every axis, got min {list(params['min'])} "
                                     f"and max {list(params['max'])}")

@@ -1,0 +1,202 @@
+"""The emitter: shot times, nozzle patterns, and placing each shot where it has flown to."""
+import math
+import zlib
+
+import numpy as np
+
+from fisxkit.errors import ParamError
+from fisxkit.selection import Selection
+
+TOL = 1e-9  # relative slack on shot times, so a shot due exactly at a frame's end is not missed
+
+
+def material_mass(material):
+    r = material["radius"]
+    return material["mass"] if material.get("mass") is not None else material["density"] * 4 / 3 * math.pi * r ** 3
+
+
+def pattern(params, spacing) -> np.ndarray:
+    """The shot's particle offsets in the nozzle frame (axis along z), centred on the nozzle."""
+    shape = params["shape"]
+    if shape == "rectangle":
+        i, j = np.meshgrid(np.arange(params["nx"]), np.arange(params["ny"]), indexing="ij")
+        pts = np.stack([i.ravel() - (params["nx"] - 1) / 2, j.ravel() - (params["ny"] - 1) / 2,
+                        np.zeros(i.size)], axis=1) * spacing
+    elif shape == "circle":
+        rows = int(params["nozzle_radius"] / spacing) + 1
+        pts = [((x + 0.5 * (j % 2)) * spacing, j * spacing * math.sqrt(3) / 2)
+               for j in range(-rows, rows + 1) for x in range(-rows - 1, rows + 1)]
+        pts = np.array([(x, y, 0.0) for x, y in pts if math.hypot(x, y) <= params["nozzle_radius"] + 1e-12])
+    elif shape == "tetrahedron":
+        e = np.array([[1, 0, 0], [0.5, math.sqrt(3) / 2, 0], [0.5, math.sqrt(3) / 6, math.sqrt(2 / 3)]])
+        n = params["layers"]
+        pts = np.array([a * e[0] + b * e[1] + c * e[2] for c in range(n) for b in range(n - c)
+                        for a in range(n - b - c)]) * spacing
+        pts = pts - pts.mean(axis=0)
+    else:
+        return np.zeros((0, 3))
+    return pts
+
+
+def frame(direction):
+    """Rotation whose third column is the unit axis."""
+    d = np.asarray(direction, float) / np.linalg.norm(direction)
+    helper = np.array([1.0, 0, 0]) if abs(d[0]) < 0.9 else np.array([0, 1.0, 0])
+    u = np.cross(helper, d)
+    u /= np.linalg.norm(u)
+    return np.stack([u, np.cross(d, u), d], axis=1)
+
+
+class Emitter:
+    @staticmethod
+    def check(params, scene):
+        material = params["material"]
+        if material not in scene.materials:
+            raise ParamError("material", f"unknown material {material!r}; declared: {', '.join(scene.materials)}")
+        shape = params["shape"]
+        for key, owner in (("nozzle_radius", "circle"), ("source", "node")):
+            if params[key] is not None and shape != owner:
+                raise ParamError(key, f"{key} applies to shape {owner}, not {shape}")
+        if not any(params["direction"]):
+            raise ParamError("direction", "direction must not be zero")
+        if shape == "circle" and params["nozzle_radius"] is None:
+            raise ParamError("shape", "shape circle needs nozzle_radius")
+        if shape == "node":
+            if params["source"] is None:
+                raise ParamError("shape", "shape node needs source: the path of the emitting node")
+            if params["source"] not in scene.nodes:
+                raise ParamError("source", f"unknown node {params['source']!r}; declared: {', '.join(scene.nodes)}")
+        if params["temperature"] is not None and "temperature" not in scene.fields:
+            raise ParamError("temperature", "emitting at a temperature needs the thermal dynamic; declare it "
+                                            "under dynamics")
+        stop = params["stop"]
+        if stop is not None and stop <= params["start"]:
+            raise ParamError("stop", f"stop ({stop:g} s) must be later than start ({params['start']:g} s)")
+        for w in params["bursts"] or ():
+            if (not isinstance(w, list) or len(w) != 2 or not all(isinstance(v, (int, float)) for v in w)
+                    or isinstance(w[0], bool) or w[1] <= w[0]):
+                raise ParamError("bursts", f"expected [[from, to], ...] with to > from (s), got {w!r}")
+        speed = params["speed"]
+        if params["rate"] is None and (speed.kind != "constant" or speed.args[0] <= 0):
+            raise ParamError("speed", "a continuous stream (no rate) needs a constant speed > 0; give a rate "
+                                      "(particles/s) for a varying or zero speed")
+        if shape in ("rectangle", "circle") and params["rate"] is not None:
+            mat = scene.materials[material]
+            spacing = params["spacing"] or 2 * mat["radius"]
+            gap = speed.bounds[0] * len(pattern(params, spacing)) / params["rate"]
+            if gap < spacing * (1 - 1e-9):
+                raise ParamError("rate", f"shots would overlap: at {params['rate']:g} particles/s and speed "
+                                         f"{speed.bounds[0]:g} m/s they leave {gap:.3g} m apart, less than the "
+                                         f"spacing {spacing:.3g} m; lower the rate or raise the speed")
+
+    def __init__(self, params, ctx):
+        self.p = params
+        names = ctx.material_names
+        mat = ctx.config.materials[params["material"]]
+        self.material = names.index(params["material"])
+        self.radius = mat["radius"]
+        self.mass = material_mass(mat)
+        self.spacing = params["spacing"] or 2 * self.radius
+        self.local = pattern(params, self.spacing)
+        self.rotation = frame(params["direction"])
+        self.axis = self.rotation[:, 2]
+        self.node = ctx.node_index("/" + params["name"])
+        self.stream = zlib.crc32(params["name"].encode())
+        if params["shape"] == "node":
+            self.source = Selection({"nodes": [params["source"]]})
+            count = len(self.source(ctx))
+        else:
+            count = len(self.local)
+        rate = params["rate"] or count * params["speed"].args[0] / self.spacing
+        self.interval = count / rate
+        self.count = count
+        self.randomise = params["randomise"] if params["randomise"] is not None else \
+            params["shape"] in ("circle", "tetrahedron")
+        self.budget = ctx.config.scene.get("max_particles")
+        self.done = 0  # shots handled so far (emitted or skipped)
+        self.emitted = 0
+        self.skipped = 0
+
+    # -- shot times --------------------------------------------------------------------
+    def due(self, t) -> int:
+        """Shots with a time at or before ``t`` (ignoring stop and bursts)."""
+        if t < self.p["start"] - TOL * self.interval:
+            return 0
+        return int(math.floor((t - self.p["start"]) / self.interval + TOL)) + 1
+
+    def active(self, t) -> bool:
+        stop, bursts = self.p["stop"], self.p["bursts"]
+        if stop is not None and t >= stop - TOL * self.interval:
+            return False
+        return not bursts or any(a - TOL * self.interval <= t < b - TOL * self.interval for a, b in bursts)
+
+    # -- a shot ------------------------------------------------------------------------
+    def shot(self, ctx, k, now):
+        """Positions, velocities of shot ``k`` at time ``now``."""
+        t_k = self.p["start"] + k * self.interval
+        rng = ctx.rng_for(self.stream, k)
+        speed = self.p["speed"](t_k)
+        if self.p["shape"] == "node":
+            s = ctx.state
+            src = self.source(ctx)
+            pos = s.position[src] + self.spacing * self.axis
+            vel = s.velocity[src] + speed * self.axis
+        else:
+            local = self.local
+            if self.randomise:
+                a = rng.uniform(0, 2 * math.pi)
+                c, sn = math.cos(a), math.sin(a)
+                local = local @ np.array([[c, sn, 0], [-sn, c, 0], [0, 0, 1.0]])
+            pos = self.p["position"] + local @ self.rotation.T
+            vel = np.repeat((speed * self.axis)[None, :], len(pos), axis=0)
+        if self.p["spread"] > 0:
+            vel = self._spread(vel, speed, rng)
+        if self.p["velocity_sigma"] > 0:
+            vel = vel + rng.normal(0.0, self.p["velocity_sigma"], vel.shape)
+        return pos + vel * (now - t_k), vel, t_k
+
+    def _spread(self, vel, speed, rng):
+        """Tilt each particle's axial velocity by a random angle, uniform over the cone's solid angle."""
+        m = len(vel)
+        cos_max = math.cos(math.radians(self.p["spread"]))
+        cz = rng.uniform(cos_max, 1.0, m)
+        phi = rng.uniform(0, 2 * math.pi, m)
+        sz = np.sqrt(1 - cz ** 2)
+        local = np.stack([sz * np.cos(phi), sz * np.sin(phi), cz], axis=1)
+        return vel - speed * self.axis + speed * local @ self.rotation.T
+
+    def __call__(self, ctx):
+        now = ctx.time
+        due = self.due(now)
+        limit = self.p["max_particles"]
+        positions, velocities, temps = [], [], []
+        total = ctx.state.n
+        while self.done < due:
+            k = self.done
+            self.done += 1
+            t_k = self.p["start"] + k * self.interval
+            if not self.active(t_k) or (limit is not None and self.emitted + self.count > limit):
+                continue
+            if self.budget is not None and total + self.count > self.budget:
+                self.skipped += 1
+                continue
+            pos, vel, t_k = self.shot(ctx, k, now)
+            positions.append(pos)
+            velocities.append(vel)
+            if self.p["temperature"] is not None:
+                temps.append(np.full(len(pos), self.p["temperature"](t_k)))
+            total += len(pos)
+            self.emitted += len(pos)
+        if positions:
+            values = dict(position=np.concatenate(positions), velocity=np.concatenate(velocities),
+                          radius=self.radius, mass=self.mass, material=self.material, node=self.node)
+            if temps:
+                values["temperature"] = np.concatenate(temps)
+            ctx.add_particles(values)
+
+    # -- checkpoints ---------------------------------------------------------------------
+    def state(self) -> dict:
+        return {"done": self.done, "emitted": self.emitted, "skipped": self.skipped}
+
+    def restore(self, saved: dict):
+        self.done, self.emitted, self.skipped = saved["done"], saved["emitted"], saved["skipped"]
