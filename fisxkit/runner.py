@@ -165,8 +165,9 @@ class Runner:
         deps = {d: _version(d) for d in ("numpy", "numba", "pyyaml", "pluggy", "vtk", "trimesh")}
         plugins = [{"name": d.spec.name, "kind": "dynamic", "distribution": d.spec.dist,
                     "version": _version(d.spec.dist) if d.spec.dist else None} for d in sim.model.dynamics]
-        plugins += [{"name": n, "kind": "controller", "distribution": sim.registry.get("controller", n).dist}
-                    for n, _ in sim.config.controllers]
+        plugins += [{"name": n, "kind": "controller", "distribution": sim.registry.get("controller", n).dist,
+                     **({"state": ctl.state()} if hasattr(ctl, "state") else {})}
+                    for (n, _), ctl in zip(sim.config.controllers, sim.controller_list)]
         pps = sim.state.n * steps / wall if wall > 0 else 0.0
         record = {
             "scene": sim.config.scene["name"], "scene_file": str(sim.config.file),

@@ -20,7 +20,7 @@ def check(params, scene):
         unknown = [str(x) for x in names if x not in known]
         if unknown:
             raise ParamError(key, f"unknown {key[:-1]}{'s' * (len(unknown) > 1)} {', '.join(unknown)}; declared: "
-                                  f"{', '.join(known)}" + did_you_mean(unknown[0], known))
+                                  f"{', '.join(known) or 'none'}" + did_you_mean(unknown[0], known))
     ids = params.get("ids")
     if ids is not None and not all(isinstance(i, int) and not isinstance(i, bool) and i >= 0 for i in ids):
         raise ParamError("ids", f"expected a list of particle ids (integers >= 0), got {ids!r}")

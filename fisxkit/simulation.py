@@ -115,7 +115,8 @@ class Context:
 
 class Simulation:
     """A loaded scene. ``step()`` advances one step; ``advance_frame()`` one frame;
-    ``positions``/``velocities`` are the live numpy arrays (index = stable particle id)."""
+    ``positions``/``velocities`` are the live numpy arrays (``state.id`` holds each row's
+    particle id; when emitters or sinks change the count, re-read them after a step)."""
 
     def __init__(self, config, registry=None):
         self.registry = registry or default_registry()

@@ -61,6 +61,8 @@ class Checker:
                 out[p.name] = self.value(mapping[p.name], p, path + (p.name,), where)
             elif p.default is REQUIRED:
                 self.add(path, where, p.name, f"required, but missing: expected {_describe(p)}")
+            elif p.type == "signal" and p.default is not None:
+                out[p.name] = parse_signal(p.default)
             else:
                 out[p.name] = p.default
         return out

@@ -303,7 +303,7 @@ def _controllers(c, value, reg, dynamics, materials, nodes):
         before = len(c.problems)
         params = c.params({k: v for k, v in body.items() if k != "type"}, spec.params, path, where)
         have = CORE_FIELD_NAMES | {f.name for d in dynamics for f in reg.get("dynamic", d).fields}
-        missing = [f for f in spec.reads + spec.writes if f not in have]
+        missing = [f for f in dict.fromkeys(spec.reads + spec.writes) if f not in have]
         if missing:
             providers = sorted({d for d in reg.names("dynamic") for f in missing
                                 if any(x.name == f for x in reg.get("dynamic", d).fields)})

@@ -2,6 +2,7 @@
 import numpy as np
 
 from fisxkit.errors import ParamError
+from fisxkit.selection import Selection
 
 
 class TemperatureViscosity:
@@ -37,9 +38,7 @@ class TemperatureViscosity:
         if params["table"] is not None:
             rows = np.asarray(params["table"], dtype=np.float64)
             self.t, self.v = rows[:, 0].copy(), rows[:, 1].copy()
-        names = params["materials"]
-        self.selection = (slice(None) if names is None else
-                          np.isin(ctx.state.material, [ctx.material_names.index(m) for m in names]))
+        self.selection = Selection({"materials": params["materials"]})  # follows a changing count
 
     def viscosity(self, temperature):
         p = self.params
@@ -51,4 +50,5 @@ class TemperatureViscosity:
 
     def __call__(self, ctx):
         s = ctx.state
-        s.viscosity[self.selection] = self.viscosity(s.temperature[self.selection])
+        idx = self.selection(ctx)
+        s.viscosity[idx] = self.viscosity(s.temperature[idx])
