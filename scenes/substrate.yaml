@@ -15,13 +15,14 @@ integrator: {step: fixed, dt: 5.0e-4}
 
 materials:
   melt: {radius: 0.02, density: 2000, viscosity: 0.02, heat_capacity: 1.0, conductance: 2.0}
-  plate: {radius: 0.02, density: 8000, viscosity: 1.0, heat_capacity: 50.0, conductance: 2.0}   # sticky
+  plate: {radius: 0.02, density: 8000, viscosity: 5.0, heat_capacity: 50.0, conductance: 4.0}   # sticky
 
 nodes:
-  - name: substrate         # a flat plate of faces, 26 x 26 vertices
-    kind: terrain
+  - name: substrate         # a shallow dish of faces (8 cm deep at the corners), 26 x 26 vertices;
+    kind: terrain           # viscosity is radial (no friction), so a flat plate would shed the melt
     material: plate
-    function: flat
+    function: bowl
+    height: 0.04
     size: [1.0, 1.0, 0]
     spacing: 0.04
     temperature: 300.0
@@ -34,27 +35,27 @@ dynamics:
   face: {}
 
 controllers:
-  - type: emitter           # 19 particles a shot (a disc of radius 2.5 spacings), 380 particles/s
+  - type: emitter           # 19 particles a shot (a disc of radius 2.5 spacings), 285 particles/s
     name: nozzle
     material: melt
     shape: circle
     nozzle_radius: 0.1
-    position: [0, 0, 0.25]
+    position: [0, 0, 0.15]
     direction: [0, 0, -1]
-    speed: 0.8
+    speed: 0.6
     spread: 4
     temperature: 700.0
     stop: 2.0
   - type: sink              # the domain: melt that runs off the plate is removed
     min: [-0.6, -0.6, -0.2]
-    max: [0.6, 0.6, 1.0]
+    max: [0.6, 0.6, 1.0]      # (a splash that leaves the dish)
     remove: outside
   - type: hold-temperature  # the cold substrate: a heat sink at 300 K
     nodes: [/substrate]
     temperature: 300.0
   - type: temperature-viscosity
     materials: [melt]
-    table: [[300, 2.0], [400, 0.5], [550, 0.1], [700, 0.02]]   # K -> N s/m
+    table: [[300, 5.0], [400, 1.0], [550, 0.1], [700, 0.02]]   # K -> N s/m
 
 output:
   every: 2
