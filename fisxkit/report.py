@@ -5,7 +5,7 @@ with dt halved from the scene's step, ``cfl`` with the safety factor halved from
 run is compared with a reference: the same scene with velocity Verlet at a fixed step 16
 times finer than the finest rung. Errors, per run:
 
-* ``position_end``: RMS over the free (not fixed) particles of the position error at the last frame (m);
+* ``position_end``: RMS over the free (not fixed) particles, matched by id, of the position error at the last frame (m);
 * ``position_frames``: the same, averaged over every frame;
 * ``energy``: |E_end - E_ref,end| / |E_ref,0| (kinetic plus the dynamics' potentials);
 * ``momentum_drift``: |P_end - P_0| / (sum m |v|)_0.
@@ -58,7 +58,8 @@ def _trajectory(config):
     t0 = time.perf_counter()
     for _ in range(config.time["frames"]):
         sim.advance_frame()
-        frames.append(sim.positions.copy())
+        s = sim.state
+        frames.append((s.id[~s.fixed].copy(), s.position[~s.fixed].copy()))
     seconds = time.perf_counter() - t0
     return {"frames": frames, "e0": e0, "energy": _energy(sim), "drift": float(np.linalg.norm(sim.momentum() - p0)) / scale,
             "seconds": seconds, "steps": sim.state.step}
@@ -70,7 +71,16 @@ def _analytic(config, frames):
     exact = SOLUTIONS[config.reference["solution"]](sim)
     e0 = _energy(sim)
     dt = config.time["frame_time"]
-    return {"frames": [exact(dt * (k + 1)) for k in range(frames)], "e0": e0, "energy": e0}
+    free = ~sim.state.fixed
+    return {"frames": [(sim.state.id[free], exact(dt * (k + 1))[free]) for k in range(frames)], "e0": e0, "energy": e0}
+
+
+def _rms(run, ref) -> float:
+    """RMS position error over the free particles both frames hold (matched by id: emitters and
+    sinks may leave runs at different steps with different particles)."""
+    (ids, pos), (ref_ids, ref_pos) = run, ref
+    common, i, j = np.intersect1d(ids, ref_ids, assume_unique=True, return_indices=True)
+    return float(np.sqrt(np.mean(np.sum((pos[i] - ref_pos[j]) ** 2, axis=1)))) if len(common) else 0.0
 
 
 def accuracy(path, out, rungs=4, repeats=2, frames=None):
@@ -86,7 +96,6 @@ def accuracy(path, out, rungs=4, repeats=2, frames=None):
         _trajectory(_variant(config, "velocity-verlet", "fixed", finest / 16, frames))
     reference = f"the analytic solution {solution}" if solution else \
         f"velocity Verlet, fixed dt = {finest / 16:.3g} s"
-    free = ~Simulation(config).state.fixed  # fixed geometry has no error to average in
     rows = []
     for method, step in SETTINGS:
         for k in range(rungs):
@@ -100,8 +109,7 @@ def accuracy(path, out, rungs=4, repeats=2, frames=None):
                              "message": str(exc).split(";")[0]})
                 continue
             best = min(runs, key=lambda r: r["seconds"])
-            errors = [float(np.sqrt(np.mean(np.sum((a[free] - b[free]) ** 2, axis=1))))
-                      for a, b in zip(best["frames"], ref["frames"])]
+            errors = [_rms(a, b) for a, b in zip(best["frames"], ref["frames"])]
             rows.append({"integrator": method, "step": step, "setting": value, "status": "ok",
                          "seconds": best["seconds"], "steps": best["steps"],
                          "position_end": errors[-1], "position_frames": float(np.mean(errors)),

@@ -252,3 +252,33 @@ def test_bad_controller_parameters_fail_validation_clearly(entry, message):
         validate(text, "bad.yaml")
     assert str(err.value).startswith("bad.yaml:5:")
     assert str(err.value).split(": ", 1)[1] == message
+
+
+def test_node_surface_emitter_shoots_from_each_particle_of_its_source():
+    text = STREAM.format(emitter="shape: node, source: /ring, speed: 0.5, rate: 300, direction: [0, 0, 1]",
+                         extra="", seed=0, frames=1, method="semi-implicit-euler")
+    text = text.replace("    dynamics:", """    nodes:
+      - {name: ring, kind: particles, material: w, fixed: true, points: [[0, 0, 0], [0.1, 0, 0], [0, 0.1, 0]]}
+    dynamics:""")
+    sim = scene(text)
+    sim.run()  # shots of 3 every 0.01 s: at 0 and at 0.01 (the frame's end)
+    s = sim.state
+    shot = s.node == sim.ctx.node_paths.index("/emitter")
+    assert shot.sum() == 6
+    first = s.id[shot] < 6
+    # the first shot left 0.02 m (a diameter) above each ring particle at 0.5 m/s, 0.01 s ago
+    np.testing.assert_allclose(s.position[shot][first][:3, :2], [[0, 0], [0.1, 0], [0, 0.1]], atol=1e-12)
+    np.testing.assert_allclose(s.position[shot][first][:3, 2], 0.02 + 0.5 * 0.01 - 0.5 * 9.81 * 0.01 ** 2, atol=2e-4)
+
+
+def test_accuracy_report_matches_particles_by_id_when_sinks_remove_some(tmp_path):
+    path = tmp_path / "stream.yaml"
+    path.write_text(__import__("textwrap").dedent(STREAM.format(
+        emitter="nx: 2, ny: 2, speed: 2.0, position: [0, 0, 1], rate: 400", seed=0, frames=30, method="semi-implicit-euler",
+        extra="\n      - {type: sink, min: [-1, -1, 0.6], max: [1, 1, 2], remove: outside}")))
+    from fisxkit.report import accuracy
+    rows = accuracy(path, tmp_path / "report", rungs=2, repeats=1, frames=30)
+    assert all(r["status"] == "ok" for r in rows)
+    euler = [r for r in rows if r["integrator"] == "semi-implicit-euler" and r["step"] == "fixed"]
+    # free fall: semi-implicit Euler's error, dt g t / 2, halves with dt (Verlet is exact here)
+    assert euler[1]["position_end"] / euler[0]["position_end"] == pytest.approx(0.5, rel=0.1)
