@@ -58,6 +58,39 @@ dynamics: {{repulsion: {{stiffness: 1.0e6, restitution: 1.0}}, face: {{}}}}
 """
 
 
+def blanket_impact(method, step, radii_per_frame):
+    """A winged model (binders on its edges) fired belly first at a fixed one-layer blanket of
+    faces and cylinders; its vertices meet the blanket's faces, and the blanket's its faces,
+    through shadow particles."""
+    speed = radii_per_frame * 0.03 / 0.01
+    return f"""
+scene: {{name: blanket-impact, description: {radii_per_frame} radii per frame}}
+time: {{frames: 4, frame_time: 0.01}}
+integrator: {_integrator(method, step, 1.0e-4)}
+materials: {{wing: {{radius: 0.03, mass: 0.01}}, cloth: {{radius: 0.03, mass: 0.01}}}}
+nodes:
+  - {{name: plane, kind: winged, material: wing, length: 0.6, spacing: 0.1, velocity: [0, 0, {-speed}],
+     binders: {{connect: edges, stiffness: 1.0e3, damping: 0.0}}, transform: {{translate: [0, 0, 0.15]}}}}
+  - {{name: blanket, kind: blanket, material: cloth, fixed: true, size: [1.2, 1.2, 0], spacing: 0.1}}
+dynamics: {{repulsion: {{stiffness: 1.0e5, restitution: 1.0}}, binders: {{}}, face: {{}}, cylinder: {{}}}}
+"""
+
+
+def field_impact(method, step, radii_per_frame):
+    """A particle fired into a field of 6 x 6 x 3 touching particles at rest (no gravity)."""
+    speed = radii_per_frame * 0.05 / 0.01
+    return f"""
+scene: {{name: field-impact, description: {radii_per_frame} radii per frame}}
+time: {{frames: 4, frame_time: 0.01}}
+integrator: {_integrator(method, step, 1.0e-4)}
+materials: {{m: {{radius: 0.05, mass: 0.1}}}}
+nodes:
+  - {{name: ball, kind: particles, material: m, points: [[0.02, 0.01, 0.15]], velocities: [[0, 0, {-speed}]]}}
+  - {{name: field, kind: block, material: m, size: [0.6, 0.6, 0.3], transform: {{translate: [0, 0, -0.15]}}}}
+dynamics: {{repulsion: {{stiffness: 1.0e5, restitution: 1.0}}}}
+"""
+
+
 def lattice(method, step, _):
     """A dense, symmetric cubic lattice of touching particles resting on a fixed bed."""
     return f"""
@@ -107,12 +140,19 @@ dynamics: {{repulsion: {{stiffness: 1.0e3, restitution: 0.5}}, thermal: {{}}, fa
 """
 
 
-CASES = [  # name, builder, settings swept (None: one run), what "setting" means
-    ("stiff binder", binder_pair, [0.5, 2.0, 3.5, 4.5, 8.0], "k dt^2 / mu"),
-    ("impact on a face", impact, [1, 10, 100], "radii per frame"),
-    ("dense lattice at rest", lattice, [None], ""),
-    ("extreme mass ratio", mass_ratio, [1e-6, 1e6], "mass ratio"),
-    ("degenerate input", degenerate, [None], ""),
+def _below(node, depth):
+    """Tunnelled: the projectile (``node``) ends, on average, more than ``depth`` below z = 0."""
+    return lambda final, nodes: bool(final[nodes == node, 2].mean() < -depth)
+
+
+CASES = [  # name, builder, settings swept (None: one run), what "setting" means, tunnel test
+    ("stiff binder", binder_pair, [0.5, 2.0, 3.5, 4.5, 8.0], "k dt^2 / mu", None),
+    ("impact on a face", impact, [1, 10, 100], "radii per frame", _below(1, 0.0)),
+    ("winged model at a blanket", blanket_impact, [1, 10, 100], "radii per frame", _below(0, 0.0)),
+    ("impact into a particle field", field_impact, [1, 10, 100], "radii per frame", _below(0, 0.35)),
+    ("dense lattice at rest", lattice, [None], "", None),
+    ("extreme mass ratio", mass_ratio, [1e-6, 1e6], "mass ratio", None),
+    ("degenerate input", degenerate, [None], "", None),
 ]
 
 
@@ -144,7 +184,7 @@ def run_case(text):
     slope = float(np.polyfit(times, energies / scale, 1)[0]) if len(times) > 2 else 0.0
     bounded = float(np.max(energies[half:])) <= 1.5 * early + 1e-9 * scale  # no growth in the second half
     detail = {"steps": sim.state.step, "energy_drift_per_s": slope, "wall_s": wall,
-              "final": sim.positions.copy(), "energy_ratio": float(energies[-1]) / scale}
+              "final": sim.positions.copy(), "nodes": sim.state.node.copy(), "energy_ratio": float(energies[-1]) / scale}
     return ("stable" if finite and bounded else "unbounded"), detail
 
 
@@ -152,11 +192,11 @@ def suite(quick=False):
     """Every case under every setting: a list of result rows."""
     rows = []
     settings = SETTINGS[:3] if quick else SETTINGS
-    for name, build, sweep, what in CASES:
+    for name, build, sweep, what, tunnelled in CASES:
         for method, step in settings:
             for value in (sweep[::2] if quick and len(sweep) > 2 else sweep):
                 outcome, detail = run_case(build(method, step, value))
-                if name == "impact on a face" and outcome == "stable" and detail["final"][3, 2] < 0:
+                if tunnelled and outcome == "stable" and tunnelled(detail["final"], detail["nodes"]):
                     outcome = "tunnelled"
                 rows.append({"case": name, "integrator": method, "step": step, "setting": value, "what": what,
                              "outcome": outcome, **detail})
@@ -167,7 +207,7 @@ def markdown(rows) -> str:
     lines = ["# Stability report", "",
              "`fisxkit report stability` (regenerate this file with `--out docs/stability.md`). Outcomes: "
              "stable (finite, energy bounded), failed cleanly (stopped with the failure message), unbounded, "
-             "tunnelled (ended on the far side of the face), crashed (a defect).", "",
+             "tunnelled (the projectile ended on the far side of the face, blanket or field), crashed (a defect).", "",
              "| case | integrator | step | setting | outcome | steps | energy drift (1/s) | note |",
              "|---|---|---|---|---|---|---|---|"]
     for r in rows:
@@ -179,7 +219,7 @@ def markdown(rows) -> str:
         lines.append(f"| {r['case']} | {r['integrator']} | {r['step']} | {setting} | {r['outcome']} | {steps} | "
                      f"{drift} | {note.replace('|', '/')} |")
     lines += ["", "## Largest stable setting", "", "| case | integrator | step | largest stable |", "|---|---|---|---|"]
-    for name, _, sweep, what in CASES:
+    for name, _, sweep, what, _ in CASES:
         if len(sweep) < 2:
             continue
         for method, step in [s for s in SETTINGS if any(r["case"] == name and (r["integrator"], r["step"]) == s for r in rows)]:
