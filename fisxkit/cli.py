@@ -1,4 +1,4 @@
-"""Command line: ``fisxkit run | validate | plugins | kernel | bench``.
+"""Command line: ``fisxkit run | validate | plugins | kernel | bench | render``.
 
 ``fisxkit state info | fuse | optimise | set``: the simplex toolkit on saved states
 (``fisxkit/toolkit.py``).
@@ -97,6 +97,14 @@ def _cmd_report(args):
     ok = sum(r["status"] == "ok" for r in rows)
     print(f"{ok} of {len(rows)} settings ran; report in {out}/accuracy.md, accuracy.csv, accuracy.png")
     print(open(f"{out}/accuracy.md").read())
+    return 0
+
+
+def _cmd_render(args):
+    from .render import render_outdir
+    from .render.cli import options
+    job = render_outdir(args.outdir, options(args), frames=args.frames, movie=args.movie)
+    print(job.report())
     return 0
 
 
@@ -213,6 +221,11 @@ def parser():
                    help="fluid-box: the yardstick; fluid: repulsion + attraction + viscosity (two phases); "
                         "fluid-thermal: fluid plus thermal; fluid-container: fluid in a box of about 2,000 faces")
     b.set_defaults(fn=_cmd_bench)
+    from .render.cli import add_arguments as render_arguments
+    rd = sub.add_parser("render", help="draw a run's frames off-screen to PNG (spheres or fluid surface), "
+                                       "and a movie")
+    render_arguments(rd)
+    rd.set_defaults(fn=_cmd_render)
     st = sub.add_parser("state", help="the simplex toolkit: inspect, fuse, optimise and edit saved states "
                                       "(checkpoint .npz files)")
     sts = st.add_subparsers(dest="state_command", required=True)

@@ -49,6 +49,7 @@ class Runner:
         self.rows = []
         self.start_frame = 0
         self.start_step = 0
+        self.render = None  # the scene's render section at work (fisxkit/render), if it has one
 
     # -- diagnostics ---------------------------------------------------------------
     def columns(self):
@@ -91,12 +92,17 @@ class Runner:
             write_vtp(self.out / name, s, **self._cells())
             self.frames_written = [(t, f) for t, f in self.frames_written if f != name] + [(s.time, name)]
             write_pvd(self.out / "series.pvd", self.frames_written)
+            if self.render:
+                self.render.frame(s.frame, self.out / name)
 
     # -- run -------------------------------------------------------------------------
     def prepare(self, resume=False):
         ckpt = self.out / "checkpoint.npz"
         if resume and not ckpt.exists():
             raise FileNotFoundError(f"--resume: no checkpoint at {ckpt}")
+        if self.sim.config.render:
+            from .render import Live  # probes GL first: no GL, no run
+            self.render = Live(self.out, self.sim.config.render, self.sim.config.time["frames"], resume)
         (self.out / "frames").mkdir(parents=True, exist_ok=True)
         if resume:
             meta = restore(self.sim, ckpt)
@@ -158,7 +164,7 @@ class Runner:
             if self.progress:
                 self.progress.close()
             self.record(status, message, time.perf_counter() - t_start, sim.state.step - steps0)
-        return self.summary()
+        return self.summary() + (f"\n{self.render.finish()}" if self.render else "")
 
     def record(self, status, message, wall, steps):
         sim = self.sim

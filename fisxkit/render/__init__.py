@@ -52,6 +52,7 @@ class Job:
         self.surfaces = []
         self.t_surface = 0.0
         self.t_total = 0.0
+        self.movie_path = None
 
     def frame(self, path):
         from .scene import FrameRenderer, write_png
@@ -108,10 +109,6 @@ class Job:
             self.bounds = grown
         return changed
 
-    def movie(self, path):
-        from . import movie
-        return movie.write(path, self.pngs, self.options["fps"])
-
     def report(self) -> str:
         n = len(self.pngs)
         if not n:
@@ -122,7 +119,7 @@ class Job:
                 f"to {self.out / 'render'} in {self.t_total:.2f} s ({1e3 * self.t_total / n:.0f} ms a frame")
         if self.options["surface"]:
             text += f", of which surface extraction {1e3 * self.t_surface / n:.0f} ms; surfaces in {self.out / 'surface'}"
-        return text + ")"
+        return text + ")" + (f"; movie {self.movie_path}" if self.movie_path else "")
 
 
 def select_frames(outdir, every=1, frames=None):
@@ -178,27 +175,32 @@ def render_outdir(outdir, options=None, frames=None, movie=None):
     for f in files:
         job.frame(f)
     if movie or opts.get("movie"):
-        job.movie(movie or Path(outdir) / opts["movie"])
+        from . import movie as mv
+        job.movie_path = mv.write(movie or Path(outdir) / opts["movie"], job.pngs, opts["fps"])
     return job
 
 
 class Live:
     """The scene's ``render:`` section during a run: the runner hands it each written frame."""
 
-    def __init__(self, out, options, last_frame):
+    def __init__(self, out, options, last_frame, resume=False):
         from .probe import require
         require()  # before the run starts: no GL, no run
         self.options = copy.deepcopy(options)
         self.job = Job(out, self.options, span=(0, last_frame), grow=True)
+        if not resume:  # a fresh run replaces an earlier run's pictures and surfaces
+            for stale in [*Path(out).glob("render/frame_*.png"), *Path(out).glob("surface/frame_*.vtp")]:
+                stale.unlink()
 
     def frame(self, number, path):
         if number % self.options["every"] == 0:
             self.job.frame(path)
 
     def finish(self):
-        """The movie, if the section asks for one; a line saying what was rendered."""
-        text = self.job.report()
-        if self.options.get("movie") and self.job.pngs:
-            path = self.job.movie(self.job.out / self.options["movie"])
-            text += f"; movie {path}"
-        return text
+        """The movie (of every picture in render/, a resumed run's earlier ones too), if the
+        section asks for one; a line saying what was rendered."""
+        pngs = sorted((self.job.out / "render").glob("frame_*.png"))
+        if self.options.get("movie") and pngs:
+            from . import movie
+            self.job.movie_path = movie.write(self.job.out / self.options["movie"], pngs, self.options["fps"])
+        return self.job.report()

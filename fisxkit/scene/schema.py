@@ -22,7 +22,7 @@ from ..state import CORE_FIELDS, INDEX_FIELDS
 CORE_FIELD_NAMES = {f.name for f in CORE_FIELDS} | set(INDEX_FIELDS)
 
 SECTIONS = ("scene", "time", "integrator", "backend", "materials", "nodes", "dynamics",
-            "controllers", "output")
+            "controllers", "output", "render")
 
 SCENE = (
     Param("name", "str", None, doc="scene name (default: the file's stem); names the output folder out/<name>"),
@@ -120,6 +120,7 @@ class SceneConfig:
     controllers: list  # (name, params)
     output: dict
     raw: dict = field(repr=False, default_factory=dict)
+    render: dict = field(default_factory=dict)  # the render section ({}: the run renders nothing)
     marked: object = field(repr=False, default=None, compare=False)  # the parsed file's line marks
 
     def mark(self, path, fallback=(0, 0)):
@@ -180,9 +181,14 @@ def validate(text: str, file: str = "<scene>", registry=None) -> SceneConfig:
     materials, bad_materials = _materials(c, data.get("materials"), fields)
     nodes = _nodes(c, data.get("nodes"), reg, materials, dynamics, (bad_materials, bad_dynamics), fields)
     controllers = _controllers(c, data.get("controllers"), reg, dynamics, materials)
+    from ..render.options import check as check_render  # descriptors only: no VTK
+    render = check_render(c, data, CORE_FIELD_NAMES - {"inv_mass"} | {"speed"} |
+                          {f.name for d in dynamics for f in reg.get("dynamic", d).fields})
+    if render and output.get("vtp") is False:
+        c.add(("output", "vtp"), "output", "vtp", "the render section draws the .vtp frames: set vtp: true")
     scene["name"] = scene.get("name") or Path(file).stem
     config = SceneConfig(file, hashlib.sha256(text.encode()).hexdigest(), scene, time, integrator, backend,
-                         materials, nodes, dynamics, controllers, output, data, marked)
+                         materials, nodes, dynamics, controllers, output, data, marked, render=render)
     # geometry: run each generator and topology builder (numpy only; nothing is compiled) on every
     # node that checked out, so a binder naming a particle the node lacks is found here too
     from ..build import make_particles
