@@ -10,7 +10,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from .errors import FisxError, SceneError
+from .errors import FisxError, SceneError, SimulationFailure
 
 
 def _cmd_run(args):
@@ -268,7 +268,7 @@ def main(argv=None) -> int:
             print(f"  {problem}", file=sys.stderr)
         return 2
     except FisxError as exc:
-        kind = "simulation failed" if exc.exit_code == 1 else "error"
+        kind = "simulation failed" if isinstance(exc, SimulationFailure) else "error"  # e.g. no GL to render
         print(f"{kind}: {exc}", file=sys.stderr)
         return exc.exit_code
     except BrokenPipeError:  # output piped into a reader that stopped (head)

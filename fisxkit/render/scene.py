@@ -102,12 +102,13 @@ class FrameRenderer:
         bar.SetBarRatio(0.3)
         bar.UnconstrainedFontSizeOn()
         text = (0.0, 0.0, 0.0) if sum(self.options["background"]) > 1.5 else (1.0, 1.0, 1.0)
+        size = max(6, round(self.options["size"][1] / 36))  # text scales with the picture
         for p in (bar.GetTitleTextProperty(), bar.GetLabelTextProperty(), bar.GetAnnotationTextProperty()):
             p.SetColor(*text)
-            p.SetFontSize(14)
+            p.SetFontSize(size)
             p.ShadowOff()
             p.ItalicOff()
-        bar.GetTitleTextProperty().SetFontSize(16)
+        bar.GetTitleTextProperty().SetFontSize(round(size * 1.15))
         bar.SetLabelFormat("%-#6.3g")
         return bar
 

@@ -120,8 +120,8 @@ class SceneConfig:
     controllers: list  # (name, params)
     output: dict
     raw: dict = field(repr=False, default_factory=dict)
-    render: dict = field(default_factory=dict)  # the render section ({}: the run renders nothing)
     marked: object = field(repr=False, default=None, compare=False)  # the parsed file's line marks
+    render: dict = field(default_factory=dict)  # the render section ({}: the run renders nothing)
 
     def mark(self, path, fallback=(0, 0)):
         """Line and column of a YAML ``path`` (or its nearest written ancestor)."""
@@ -188,7 +188,7 @@ def validate(text: str, file: str = "<scene>", registry=None) -> SceneConfig:
         c.add(("output", "vtp"), "output", "vtp", "the render section draws the .vtp frames: set vtp: true")
     scene["name"] = scene.get("name") or Path(file).stem
     config = SceneConfig(file, hashlib.sha256(text.encode()).hexdigest(), scene, time, integrator, backend,
-                         materials, nodes, dynamics, controllers, output, data, marked, render=render)
+                         materials, nodes, dynamics, controllers, output, data, marked, render)
     # geometry: run each generator and topology builder (numpy only; nothing is compiled) on every
     # node that checked out, so a binder naming a particle the node lacks is found here too
     from ..build import make_particles
