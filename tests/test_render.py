@@ -220,3 +220,17 @@ def test_render_section_errors_name_file_line_and_key(tmp_path, capsys):
         "mass, material, node, position, radius, speed, velocity",
         f"  {f}:14:3: render: key 'movie': expected a file name ending in .mp4 or .gif, got 'a.avi'",
     ]
+
+
+def test_shadows_sit_at_the_closest_point_of_the_nearest_face(tmp_path):
+    from fisxkit.render.frame import read
+    from fisxkit.render.shadows import DRAWN, face_shadows
+
+    # a fixed triangle in z = 0 (radius 0.1 at its corners); free particles above it, beside it, far off
+    tri = [[0, 0, 0], [2, 0, 0], [0, 2, 0]]
+    free = [[0.5, 0.5, 0.15], [2.1, -0.05, 0.05], [0.5, 0.5, 1.0]]
+    path = frame_file(tmp_path / "frame_00000.vtp", tri + free, radius=0.1, fixed=[1, 1, 1, 0, 0, 0],
+                      faces=[[0, 1, 2]])
+    where, r = face_shadows(read(path))
+    np.testing.assert_allclose(where, [[0.5, 0.5, 0.0], [2.0, 0.0, 0.0]], atol=1e-12)  # interior; corner
+    np.testing.assert_allclose(r, [0.1 * DRAWN] * 2)
