@@ -94,7 +94,7 @@ class FrameRenderer:
         bar = vtkScalarBarActor()
         bar.SetLookupTable(self.lut)
         u = unit(self.field)
-        bar.SetTitle(f"{self.field} [{u}]" if u else self.field)
+        bar.SetTitle(f"{self.field}\n({u})" if u else self.field)
         bar.SetNumberOfLabels(5)
         bar.SetPosition(0.9, 0.1)
         bar.SetWidth(0.08)
@@ -109,7 +109,7 @@ class FrameRenderer:
             p.ShadowOff()
             p.ItalicOff()
         bar.GetTitleTextProperty().SetFontSize(round(size * 1.15))
-        bar.SetLabelFormat("%-#6.3g")
+        bar.SetLabelFormat("%-6.4g")
         return bar
 
     # -- actors ---------------------------------------------------------------------
@@ -192,7 +192,7 @@ class FrameRenderer:
             poly.SetPolys(_cells(frame.faces))
             normals = vtkPolyDataNormals()
             normals.SetInputData(poly)
-            normals.SplittingOff()
+            normals.SetFeatureAngle(45.0)  # sharp edges (a tray's corners) stay sharp
             m = vtkPolyDataMapper()
             m.SetInputConnection(normals.GetOutputPort())
             m.ScalarVisibilityOff()

@@ -18,7 +18,7 @@ import math
 import numpy as np
 
 SUPPORT = 4.0  # splat support R, in particle radii
-CELL = 0.7  # grid spacing, in particle radii
+CELL = 1.0  # grid spacing, in particle radii
 MAX_CELLS = 160  # most grid points along any axis (the spacing grows past it)
 SMOOTHING = 15  # windowed-sinc iterations (0: none)
 
