@@ -121,7 +121,7 @@ class FrameRenderer:
         if values is not None:
             arrays["value"] = values
         poly = _points(xyz, arrays)
-        res = 16 if len(xyz) < 3000 else 10
+        res = 12 if len(xyz) < 2000 else 8  # llvmpipe draws about 20 M triangles/s: fewer for many
         sphere = vtkSphereSource()
         sphere.SetRadius(1.0)
         sphere.SetThetaResolution(res)
@@ -259,6 +259,7 @@ class FrameRenderer:
 
         grab = vtkWindowToImageFilter()
         grab.SetInput(self.window)
+        grab.ShouldRerenderOff()  # draw() has just rendered
         grab.SetInputBufferTypeToRGB()
         grab.ReadFrontBufferOff()
         grab.Update()

@@ -103,5 +103,6 @@ def write(path, poly, time=None):
     w.SetFileName(str(path))
     w.SetInputData(poly)
     w.SetDataModeToBinary()
+    w.SetCompressorTypeToLZ4()  # several times faster than zlib to write; ParaView reads it
     if not w.Write():
         raise OSError(f"cannot write {path}")
