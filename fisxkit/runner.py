@@ -8,6 +8,8 @@ Layout of the output folder::
     checkpoint.npz               full state at the last checkpointed frame (atomic)
     run.json                     scene hash, versions, plugins, totals, status
     failure.npz, failure.vtp     only after a failure: the last good state
+    render/frame_NNNNN.png       with a render section: pictures (fisxkit/render), and its movie
+    surface/frame_NNNNN.vtp      with render surface: the extracted fluid surfaces, surface/series.pvd
 """
 from __future__ import annotations
 

@@ -234,3 +234,19 @@ def test_shadows_sit_at_the_closest_point_of_the_nearest_face(tmp_path):
     where, r = face_shadows(read(path))
     np.testing.assert_allclose(where, [[0.5, 0.5, 0.0], [2.0, 0.0, 0.0]], atol=1e-12)  # interior; corner
     np.testing.assert_allclose(r, [0.1 * DRAWN] * 2)
+
+
+def test_during_a_run_the_range_widens_to_later_frames(has_gl, tmp_path):
+    import imageio.v2 as imageio
+    from fisxkit.render import Job
+    from fisxkit.render.options import defaults
+
+    out = run_dir(tmp_path, TWO, dict(points=TWO["points"], temperature=[500.0, 300.0]))
+    opts = defaults() | {"field": "temperature", "size": [240, 160], "background": (0.0, 0.0, 0.0), "camera": CAMERA}
+    job = Job(out, opts, span=(0, 1), grow=True)
+    job.frame(out / "frames" / "frame_00000.vtp")
+    assert job.range == (300.0, 400.0)
+    png = job.frame(out / "frames" / "frame_00001.vtp")
+    assert job.range == (300.0, 500.0) and job.renderer.range == (300.0, 500.0)
+    hot = job.renderer.project([[-1.0, 0.0, 0.3]]).round().astype(int)[0]
+    assert np.abs(imageio.imread(png)[hot[1], hot[0]].astype(int) - job.renderer.colour(500.0)).max() <= 6

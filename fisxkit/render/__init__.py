@@ -63,13 +63,15 @@ class Job:
         field = self.options["field"]
         values = frame.values(field)  # unknown field: a ValueError naming the available ones
         categorical = field in CATEGORICAL
-        if self.renderer is None or (self.grow and self._widen(frame, values, categorical)):
+        if self.renderer is None:
             if self.range is None:
                 self.range = _range(values, categorical)
             if self.bounds is None:
                 self.bounds = _bounds(frame)
             self.categories |= set(np.unique(values).astype(int)) if categorical else set()
             self.renderer = FrameRenderer(self.options, self.range, self.bounds, sorted(self.categories))
+        elif self.grow and self._widen(frame, values, categorical):
+            self.renderer.update(self.range, self.bounds, sorted(self.categories))
         surface = None
         if self.options["surface"]:
             t1 = time.perf_counter()
@@ -98,6 +100,7 @@ class Job:
         if categorical:
             new = set(np.unique(values).astype(int)) - self.categories
             changed = bool(new)
+            self.categories |= new
         elif not self.options.get("range") and len(values):
             lo, hi = min(self.range[0], float(values.min())), max(self.range[1], float(values.max()))
             changed = (lo, hi) != tuple(self.range)

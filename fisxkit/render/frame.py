@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-DERIVED = {"speed": ("velocity", "m/s", "|velocity|")}
+DERIVED = {"speed": ("velocity", "m/s")}  # name: (the vector it is the magnitude of, unit)
 CATEGORICAL = ("material", "node")
 
 
@@ -30,7 +30,7 @@ class Frame:
 
     def fields(self) -> list:
         """Every name :meth:`values` accepts."""
-        return sorted(set(self.arrays) | {d for d, (src, *_) in DERIVED.items() if src in self.arrays})
+        return sorted(set(self.arrays) | {d for d, (src, _) in DERIVED.items() if src in self.arrays})
 
     def values(self, name) -> np.ndarray:
         """One value per particle: the point array, the magnitude of a vector, or ``speed``."""

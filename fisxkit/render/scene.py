@@ -72,8 +72,6 @@ class FrameRenderer:
 
         self.options = options
         self.field = options["field"]
-        self.range = value_range
-        self.bounds = np.asarray(bounds, float)
         w, h = options["size"]
         self.window = vtkRenderWindow()
         self.window.SetOffScreenRendering(1)
@@ -82,12 +80,18 @@ class FrameRenderer:
         self.renderer = vtkRenderer()
         self.renderer.SetBackground(*options["background"])
         self.window.AddRenderer(self.renderer)
+        self.timings = {"draw": 0.0}
+        self.update(value_range, bounds, categories)
+
+    def update(self, value_range, bounds, categories=()):
+        """A new colour range (or set of categories) and framing bounds."""
+        self.range = value_range
+        self.bounds = np.asarray(bounds, float)
         if self.field in CATEGORICAL:
             self.lut = categorical_table(categories)
         else:
-            self.lut = lookup_table(options["colormap"], *value_range)
+            self.lut = lookup_table(self.options["colormap"], *value_range)
         self.bar = self._scalar_bar()
-        self.timings = {"surface": 0.0, "draw": 0.0}
 
     def _scalar_bar(self):
         from vtkmodules.vtkRenderingAnnotation import vtkScalarBarActor
