@@ -49,7 +49,9 @@ def _cells(ids):
     return cells
 
 
-def _actor(mapper, color=None, opacity=1.0, specular=0.0):
+def _actor(mapper, color=None, opacity=1.0, specular=0.0, ambient=0.0):
+    """An actor; geometry gets some ambient light so faces seen edge-on by the headlight are
+    not black (particles get none: a sphere's centre then shows its colour map colour exactly)."""
     from vtkmodules.vtkRenderingCore import vtkActor
     a = vtkActor()
     a.SetMapper(mapper)
@@ -59,6 +61,7 @@ def _actor(mapper, color=None, opacity=1.0, specular=0.0):
     prop.SetOpacity(opacity)
     prop.SetSpecular(specular)
     prop.SetSpecularPower(30)
+    prop.SetAmbient(ambient)
     return a
 
 
@@ -201,7 +204,7 @@ class FrameRenderer:
             m.SetInputConnection(normals.GetOutputPort())
             m.ScalarVisibilityOff()
             moving = not fixed[frame.faces].all()
-            out.append(_actor(m, FREE_GEOMETRY if moving else FIXED, specular=0.15))
+            out.append(_actor(m, FREE_GEOMETRY if moving else FIXED, specular=0.15, ambient=0.25))
         if len(frame.cylinders):
             poly = _points(frame.points, {"radius": radius})
             poly.GetPointData().SetActiveScalars("radius")
@@ -215,7 +218,7 @@ class FrameRenderer:
             m.SetInputConnection(tube.GetOutputPort())
             m.ScalarVisibilityOff()
             moving = not fixed[frame.cylinders].all()
-            out.append(_actor(m, FREE_GEOMETRY if moving else FIXED, specular=0.15))
+            out.append(_actor(m, FREE_GEOMETRY if moving else FIXED, specular=0.15, ambient=0.25))
         if o["binders"] and len(frame.binders):
             poly = _points(frame.points)
             poly.SetLines(_cells(frame.binders))

@@ -45,36 +45,48 @@ def closest_on_triangles(p, a, b, c):
     return w[:, :1] * a + w[:, 1:2] * b + w[:, 2:] * c, w
 
 
-def face_shadows(frame, chunk=256):
+def _candidates(p, lo, hi):
+    """Pairs (particle i, triangle j) with point ``p[i]`` inside box ``lo[j]..hi[j]``: particles
+    binned in a grid whose cells are at least as large as any box, so each box meets at most
+    2 x 2 x 2 cells."""
+    cell = max(float((hi - lo).max()), 1e-9)
+    origin = np.minimum(p.min(axis=0), lo.min(axis=0))
+    pc = np.floor((p - origin) / cell).astype(np.int64)
+    dims = np.maximum(pc.max(axis=0), np.floor((hi.max(axis=0) - origin) / cell).astype(np.int64)) + 2
+    key = np.ravel_multi_index(pc.T, dims)
+    order = np.argsort(key, kind="stable")
+    sorted_key = key[order]
+    first = np.floor((lo - origin) / cell).astype(np.int64)
+    i_all, j_all = [], []
+    for off in np.ndindex(2, 2, 2):
+        k = np.ravel_multi_index((first + off).T, dims)
+        a, b = np.searchsorted(sorted_key, k, "left"), np.searchsorted(sorted_key, k, "right")
+        counts = b - a
+        j = np.repeat(np.arange(len(lo)), counts)
+        starts = np.repeat(a - np.cumsum(counts) + counts, counts)
+        i_all.append(order[np.arange(len(j)) + starts])
+        j_all.append(j)
+    i, j = np.concatenate(i_all), np.concatenate(j_all)
+    inside = np.all((p[i] >= lo[j]) & (p[i] <= hi[j]), axis=1)
+    return i[inside], j[inside]
+
+
+def face_shadows(frame):
     """Shadow positions (k, 3) and radii (k,) (already scaled by :data:`DRAWN`) of ``frame``."""
     faces = frame.faces
     radius = frame.arrays["radius"]
-    geometry = frame.geometry_vertices()
-    who = np.flatnonzero(~frame.fixed & ~geometry)
+    who = np.flatnonzero(~frame.fixed & ~frame.geometry_vertices())
     if not len(who) or not len(faces):
         return np.zeros((0, 3)), np.zeros(0)
     p, rp = frame.points[who], radius[who]
-    best = np.full(len(who), np.inf)
-    where = np.zeros((len(who), 3))
-    rad = np.zeros(len(who))
     tri = frame.points[faces]  # (m, 3, 3)
     reach = rp.max() + radius[faces].max()
-    for start in range(0, len(faces), chunk):
-        t = tri[start:start + chunk]
-        lo, hi = t.min(1) - reach, t.max(1) + reach
-        near = np.all((p[:, None] >= lo[None]) & (p[:, None] <= hi[None]), axis=2)
-        i, j = np.nonzero(near)
-        if not len(i):
-            continue
-        q, w = closest_on_triangles(p[i], t[j, 0], t[j, 1], t[j, 2])
-        rq = (w * radius[faces[start + j]]).sum(1)
-        d = np.linalg.norm(p[i] - q, axis=1)
-        k = np.flatnonzero(d < rp[i] + rq)
-        order = k[np.lexsort((d[k], i[k]))]  # by particle, nearest first
-        mine, first = np.unique(i[order], return_index=True)
-        sel = order[first]
-        better = d[sel] < best[mine]
-        mine, sel = mine[better], sel[better]
-        best[mine], where[mine], rad[mine] = d[sel], q[sel], rq[sel]
-    hit = np.isfinite(best)
-    return where[hit], rad[hit] * DRAWN
+    i, j = _candidates(p, tri.min(1) - reach, tri.max(1) + reach)
+    q, w = closest_on_triangles(p[i], tri[j, 0], tri[j, 1], tri[j, 2])
+    rq = (w * radius[faces[j]]).sum(1)
+    d = np.linalg.norm(p[i] - q, axis=1)
+    k = np.flatnonzero(d < rp[i] + rq)
+    order = k[np.lexsort((d[k], i[k]))]  # by particle, nearest first
+    _, first = np.unique(i[order], return_index=True)
+    sel = order[first]  # each touching particle's nearest face
+    return q[sel], rq[sel] * DRAWN
