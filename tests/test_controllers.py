@@ -282,3 +282,15 @@ def test_accuracy_report_matches_particles_by_id_when_sinks_remove_some(tmp_path
     euler = [r for r in rows if r["integrator"] == "semi-implicit-euler" and r["step"] == "fixed"]
     # free fall: semi-implicit Euler's error, dt g t / 2, halves with dt (Verlet is exact here)
     assert euler[1]["position_end"] / euler[0]["position_end"] == pytest.approx(0.5, rel=0.1)
+
+
+def test_particle_budget_and_emitter_limit_skip_whole_shots():
+    sim = scene(STREAM.format(emitter="nx: 4, ny: 4, speed: 2.0, position: [0, 0, 1], rate: 800",
+                              extra="", seed=0, frames=10, method="semi-implicit-euler")
+                .replace("scene: {name: stream, seed: 0}", "scene: {name: stream, seed: 0, max_particles: 40}"))
+    sim.run()  # 6 shots of 16 are due by 0.1 s; the budget of 40 holds two
+    ctl = sim.controller_list[0]
+    assert sim.state.n == 32 and ctl.state() == {"done": 6, "emitted": 32, "skipped": 4}
+    limited = stream("nx: 4, ny: 4, speed: 2.0, position: [0, 0, 1], rate: 800, max_particles: 50")
+    limited.run()
+    assert limited.state.n == 48  # a fourth shot would pass the emitter's own limit
