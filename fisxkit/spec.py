@@ -146,6 +146,7 @@ class ControllerSpec(PluginSpec):
 
     kind: str = "controller"
     at: tuple = ("end-of-step",)
+    makes_node: str = ""  # a parameter naming the node /NAME the controller adds particles to
 
 
 @dataclass(frozen=True)

@@ -7,7 +7,7 @@ from fisxkit.spec import ControllerSpec, Param
 @hookimpl
 def fisxkit_plugins():
     return [ControllerSpec(
-        name="emitter", kernel="fisxkit_plugins.kernels.emitter:Emitter", at=("end-of-step",),
+        name="emitter", kernel="fisxkit_plugins.kernels.emitter:Emitter", at=("end-of-step",), makes_node="name",
         doc="Emits whole shots of particles (one copy of the nozzle's pattern each) at the times start + k "
             "interval, interval = pattern size / rate, inside [start, stop) and the bursts. A shot whose "
             "time falls inside a step is placed where it would have flown by the step's end. The emitted "

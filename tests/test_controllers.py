@@ -294,3 +294,14 @@ def test_particle_budget_and_emitter_limit_skip_whole_shots():
     limited = stream("nx: 4, ny: 4, speed: 2.0, position: [0, 0, 1], rate: 800, max_particles: 50")
     limited.run()
     assert limited.state.n == 48  # a fourth shot would pass the emitter's own limit
+
+
+def test_a_controller_may_select_the_node_an_emitter_fills():
+    text = ("scene: {name: bad}\nmaterials: {w: {radius: 0.01}}\ndynamics: {repulsion: {}, thermal: {}}\n"
+            "controllers:\n  - {type: emitter, material: w, name: jet}\n"
+            "  - {type: hold-temperature, nodes: [/jet], temperature: 300}\n"
+            "  - {type: hold-temperature, nodes: [/jets], temperature: 300}\n")
+    with pytest.raises(SceneError) as err:
+        validate(text, "bad.yaml")
+    assert str(err.value) == ("bad.yaml:7:30: controllers[2] (hold-temperature): key 'nodes': unknown node /jets; "
+                              "declared: /jet; did you mean '/jet'?")

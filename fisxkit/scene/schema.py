@@ -286,6 +286,13 @@ def _controllers(c, value, reg, dynamics, materials, nodes):
         c.add(("controllers",), "controllers", "", "expected a list of controllers, each with a 'type'")
         return []
     out = []
+    paths = [n.path for n in nodes]
+    for body in value:  # nodes that controllers fill (an emitter's /NAME) may be selected too
+        spec = reg.get("controller", body.get("type")) if isinstance(body, dict) and isinstance(body.get("type"), str) else None
+        if spec is not None and spec.makes_node:
+            name = body.get(spec.makes_node, next((p.default for p in spec.params if p.name == spec.makes_node), None))
+            if isinstance(name, str) and "/" + name not in paths:
+                paths.append("/" + name)
     for i, body in enumerate(value):
         path, where = ("controllers", i), f"controllers[{i}]"
         body = c.mapping(body, path, where, "")
@@ -320,7 +327,7 @@ def _controllers(c, value, reg, dynamics, materials, nodes):
             check = getattr(load_plugin(spec.kernel, spec), "check", None)
             try:
                 if check is not None:
-                    check(params, SceneInfo(materials, [n.path for n in nodes], list(dynamics), frozenset(have)))
+                    check(params, SceneInfo(materials, paths, list(dynamics), frozenset(have)))
             except ValueError as exc:
                 key = getattr(exc, "key", "")
                 c.add(path + ((key,) if key else ()), where, key, str(exc))
