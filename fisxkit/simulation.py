@@ -125,6 +125,8 @@ class Simulation:
         bspec = self.registry.get("backend", config.backend["type"])
         self.backend = load(bspec.kernel, bspec)(self.model, self.state, config.backend)
         self.stepper = make_step_controller(config.integrator, config.time["frame_time"], self.model)
+        if hasattr(self.stepper, "proximity"):
+            self.stepper.proximity = getattr(self.backend, "near", None)
         self.timings = self.backend.timings  # one table for the whole step
         self.ctx = Context(self)
         self.controllers = {p: [] for p in POINTS}

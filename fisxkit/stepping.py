@@ -1,6 +1,7 @@
 """Step controllers: how long the next step is. Every frame ends exactly on its frame time."""
 from __future__ import annotations
 
+import inspect
 import math
 
 import numpy as np
@@ -58,8 +59,11 @@ class CFL:
     Criteria: ``speed`` (r / |v|: no particle moves more than a radius), ``force``
     (sqrt(2 r m / |F|): from rest, no particle is pushed a radius), plus those of the declared
     dynamics' kernels (``time_step(state, constants, tables)``: contact sqrt(μ/k), binder
-    sqrt(μ/k), viscous and damping m/c, thermal c/g). ``counts`` tells, per criterion, how
-    many steps it limited; ``limit`` the one that set the last step.
+    sqrt(μ/k), viscous and damping m/c, thermal c/g). A kernel whose ``time_step`` also takes
+    ``near`` gets the mask of particles close to a contact (``proximity``, the backend's
+    ``near``) and limits only those: the contact limit then binds at the bounce, not in flight.
+    ``counts`` tells, per criterion, how many steps it limited; ``limit`` the one that set the
+    last step.
     """
 
     name = "cfl"
@@ -70,6 +74,7 @@ class CFL:
         self.only = set(criteria) if criteria else None
         self.counts: dict[str, int] = {}
         self.limit = ""
+        self.proximity = None  # the backend's near(state, skin), for criteria that act only near contact
 
     def limits(self, state) -> dict:
         free = ~state.fixed
@@ -81,11 +86,18 @@ class CFL:
             with np.errstate(divide="ignore"):
                 out["speed"] = float(np.min(r / speed)) if speed.max() > 0 else math.inf
                 out["force"] = float(np.min(np.sqrt(2 * r * m / force))) if force.max() > 0 else math.inf
+        near = None
         for d in self.model.dynamics:
             fn = getattr(d.module, "time_step", None)
-            if fn is not None:
-                for name, value in fn(state, d.constants, self.model.tables).items():
-                    out[name] = min(out.get(name, math.inf), value)
+            if fn is None:
+                continue
+            kwargs = {}
+            if "near" in inspect.signature(fn).parameters and self.proximity is not None:
+                if near is None:  # particles close enough to touch within a few steps
+                    near = self.proximity(state, min(SKIN * self.safety, 1.0))  # the search covers one skin
+                kwargs["near"] = near
+            for name, value in fn(state, d.constants, self.model.tables, **kwargs).items():
+                out[name] = min(out.get(name, math.inf), value)
         if self.only is not None:
             out = {k: v for k, v in out.items() if k in self.only}
         return out
@@ -104,6 +116,10 @@ class CFL:
 
 
 CRITERIA = ("speed", "force", "contact", "binder", "viscous", "damping", "thermal")
+# A local criterion (a kernel's time_step taking ``near``) binds the particles within (1 + skin)
+# times contact distance, skin = SKIN * safety (at most 1). The speed criterion lets a pair close
+# at most safety (r_i + r_j) a step, so a particle is flagged for SKIN steps before it touches.
+SKIN = 1.5
 
 
 def make_step_controller(integrator: dict, frame_time: float, model=None):

@@ -80,3 +80,40 @@ def test_verlet_frames_end_synchronized():
     assert abs(e1 / e0 - 1) < 1e-6
     momentum = (sim.state.mass[:, None] * sim.velocities).sum(axis=0)
     np.testing.assert_allclose(momentum, 0.0, atol=1e-12)
+
+
+def drop(step, dt, k=1.0e7):
+    return scene(f"""
+        scene: {{name: drop}}
+        time: {{frames: 10, frame_time: 0.1}}
+        integrator: {{method: semi-implicit-euler, step: {step}, dt: {dt}}}
+        materials: {{m: {{radius: 0.05, mass: 0.1}}}}
+        nodes:
+          - {{name: floor, kind: particles, material: m, fixed: true, points: [[0, 0, 0]]}}
+          - {{name: ball, kind: particles, material: m, points: [[0, 0, 1.0]]}}
+        dynamics:
+          repulsion: {{stiffness: {k}, restitution: 1.0}}
+          gravity: {{}}
+        """)
+
+
+def test_cfl_rides_a_brief_stiff_contact_where_fixed_at_its_mean_step_diverges():
+    """A ball falls 0.9 m onto a stiff contact (sqrt(m/k) = 0.1 ms) and bounces. cfl's contact
+    limit binds only particles near a contact, so it takes long steps in flight and short ones
+    at the bounce; a fixed step equal to cfl's mean step is far too long for the contact, and
+    the failure is reported."""
+    cfl = drop("cfl", 0.1)
+    e0 = cfl.kinetic_energy() + sum(cfl.potential_energies().values())
+    cfl.run()
+    e1 = cfl.kinetic_energy() + sum(cfl.potential_energies().values())
+    assert cfl.positions[1, 2] > 0.5  # it bounced back up
+    assert abs(e1 / e0 - 1) < 0.05  # elastic contact: energy kept through the event
+    counts = cfl.stepper.counts
+    assert counts["contact"] > 0 and counts["contact"] < 0.9 * cfl.state.step  # the contact limit acted briefly
+    mean = cfl.state.time / cfl.state.step
+    assert mean > 4 * math.sqrt(0.1 / 1.0e7)  # far beyond a linear contact's limit, 2 sqrt(m/k)
+    fixed = drop("fixed", mean)
+    with pytest.raises(SimulationFailure) as failure:
+        fixed.run()
+    message = str(failure.value)
+    assert "would move a particle" in message and "particle ids 1" in message and "dynamic 'repulsion'" in message

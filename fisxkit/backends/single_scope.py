@@ -11,7 +11,7 @@ import numpy as np
 from .. import fusion
 from ..errors import PluginError
 from ..timing import Timings
-from .cells import CellList, bin_boxes, vertex_lists
+from .cells import CellList, bin_boxes, near, vertex_lists
 
 
 class SingleScope:
@@ -107,6 +107,18 @@ class SingleScope:
                                                         f"{prefix}_ranges": ranges, f"{prefix}_lo": lo, f"{prefix}_hi": hi})
             out.update(cached[1])
         return out
+
+    def near(self, state, skin) -> np.ndarray:
+        """Free particles within (1 + skin) contact distance of another particle, or of a face or
+        cylinder, as the last force pass left them (its cell list and binning)."""
+        n = state.n
+        free = ~state.fixed
+        if not self.plan.phases or not n or len(self.cells.order) != n:
+            return np.zeros(n, bool)
+        boxes = [tuple(binning[f"{prefix}_{k}"] for k in ("start", "items", "lo", "hi"))
+                 for prefix, (_, binning) in sorted(self._binned.items())]
+        return near(self.cells, state.position, state.radius, free, skin, boxes,
+                    skin * self.shadow_reach(state) if boxes else 0.0)
 
     def shadow_reach(self, state) -> float:
         """Largest distance at which a dynamic acting through shadows reaches."""

@@ -32,9 +32,10 @@ def pair(d, ux, uy, uz, vn, radius_i, radius_j, inv_mass_i, inv_mass_j, stiffnes
 
 
 
-def time_step(state, constants, tables):
-    """Contact: sqrt(μ/k) for the lightest free pair (μ = m/2), the scale of a contact's period."""
-    free = ~state.fixed
+def time_step(state, constants, tables, near=None):
+    """Contact: sqrt(μ/k) for the lightest free pair (μ = m/2), the scale of a contact's period;
+    with ``near`` (the cfl controller's mask of particles close to a contact), only those."""
+    free = ~state.fixed if near is None else near
     if not free.any():
         return {}
     m = float(state.mass[free].min())
