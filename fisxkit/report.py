@@ -30,7 +30,7 @@ from .reference import SOLUTIONS
 from .simulation import Simulation
 
 SETTINGS = [("semi-implicit-euler", "fixed"), ("velocity-verlet", "fixed"),
-            ("semi-implicit-euler", "cfl"), ("velocity-verlet", "cfl")]
+            ("semi-implicit-euler", "cfl"), ("velocity-verlet", "cfl"), ("forest-ruth", "fixed")]
 MEASURES = ("position_end", "position_frames", "energy", "momentum_drift")
 
 

@@ -33,6 +33,9 @@ from .stepping import make_step_controller
 
 POINTS = ("start-of-step", "after-forces", "end-of-step", "end-of-frame")
 PARTICLE_COLUMNS = ("a", "b", "c")  # columns of the topology tables that hold particle indices
+# Forest-Ruth (Yoshida) fourth-order composition: velocity Verlet steps of w1, w0, w1 times dt
+_CBRT2 = 2.0 ** (1.0 / 3.0)
+FOREST_RUTH = (1.0 / (2.0 - _CBRT2), -_CBRT2 / (2.0 - _CBRT2), 1.0 / (2.0 - _CBRT2))
 
 
 class Context:
@@ -140,7 +143,8 @@ class Simulation:
         self._bound = None  # particles the topology tables use (never removed)
         self._unkicked = None  # velocity Verlet: first particle added since the last force pass
         self.max_move = config.integrator["max_move"]
-        self.verlet = config.integrator["method"] == "velocity-verlet"
+        self.verlet = config.integrator["method"] in ("velocity-verlet", "forest-ruth")
+        self.substeps = FOREST_RUTH if config.integrator["method"] == "forest-ruth" else (1.0,)
         self._open = 0.0  # velocity Verlet: the last step's dt while its closing half kick is pending
         self.last_dt = 0.0
         self.dt_range = [math.inf, 0.0]
@@ -167,14 +171,21 @@ class Simulation:
         if dt < self.stepper.dt_min and dt < remaining:
             raise SimulationFailure(self._message(f"the fisx step collapsed to {dt:.3g} s (below dt_min "
                                                   f"{self.stepper.dt_min:.3g} s)", None))
-        kick = 0.5 * dt if self.verlet else dt
-        bad, worst = integrate.check_step(s.position, s.velocity, s.force, s.inv_mass, s.radius, dt, kick)
+        first = self.substeps[0] * dt
+        kick = 0.5 * first if self.verlet else dt
+        bad, worst = integrate.check_step(s.position, s.velocity, s.force, s.inv_mass, s.radius, first, kick)
         if bad or worst > self.max_move:
-            self._fail(dt, bad, kick)
+            self._fail(first, bad, kick)
         if self.verlet:
-            integrate.kick(s.velocity, s.force, s.inv_mass, kick)
-            integrate.drift(s.position, s.velocity, s.inv_mass, dt)
-            self._open = dt  # the closing half kick waits for the forces at the new positions
+            for k, w in enumerate(self.substeps):  # Forest-Ruth: three Verlet steps of w dt
+                if k:  # the force pass times itself
+                    self.timings.tick("step size, check, integrate", t0)
+                    self.backend.forces(s)
+                    self._close()
+                    t0 = _time.perf_counter()
+                integrate.kick(s.velocity, s.force, s.inv_mass, 0.5 * w * dt)
+                integrate.drift(s.position, s.velocity, s.inv_mass, w * dt)
+                self._open = w * dt  # the closing half kick waits for the forces at the new positions
         else:
             integrate.semi_implicit_euler(s.position, s.velocity, s.force, s.inv_mass, dt)
         self.timings.tick("step size, check, integrate", t0)

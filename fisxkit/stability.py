@@ -18,7 +18,8 @@ from .errors import SimulationFailure
 from .simulation import from_text
 
 SETTINGS = [("semi-implicit-euler", "fixed"), ("velocity-verlet", "fixed"),
-            ("semi-implicit-euler", "cfl"), ("velocity-verlet", "cfl"), ("semi-implicit-euler", "fisx")]
+            ("semi-implicit-euler", "cfl"), ("velocity-verlet", "cfl"), ("semi-implicit-euler", "fisx"),
+            ("forest-ruth", "fixed")]
 
 
 def _integrator(method, step, dt):

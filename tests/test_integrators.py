@@ -30,7 +30,7 @@ def exact_stretch(t):
     return 0.2 * math.cos(OMEGA * t)  # released at rest from a stretch of 0.2
 
 
-@pytest.mark.parametrize("method,order", [("semi-implicit-euler", 1.0), ("velocity-verlet", 2.0)])
+@pytest.mark.parametrize("method,order", [("semi-implicit-euler", 1.0), ("velocity-verlet", 2.0), ("forest-ruth", 4.0)])
 def test_convergence_order_on_the_oscillator(method, order):
     errors, steps = [], [2e-3, 1e-3, 5e-4, 2.5e-4]
     for dt in steps:
@@ -68,6 +68,15 @@ def test_cfl_records_which_criterion_limited_each_step():
     counts = sim.stepper.counts
     assert sum(counts.values()) == sim.state.step
     assert set(counts) <= {"speed", "force", "binder"} and counts.get("binder", 0) > 0
+
+
+def test_forest_ruth_keeps_energy_and_momentum():
+    sim = oscillator("forest-ruth", dt=2e-3, frames=20)  # 2 s, about 4 periods
+    e0 = sim.kinetic_energy() + sim.potential_energies()["binders"]
+    sim.run()
+    assert abs(sim.kinetic_energy() + sim.potential_energies()["binders"] - e0) / e0 < 1e-6
+    np.testing.assert_allclose((sim.state.mass[:, None] * sim.velocities).sum(axis=0), 0.0, atol=1e-12)
+    assert sim.state.step == 1000  # one step of dt, three force passes each
 
 
 def test_verlet_frames_end_synchronized():

@@ -37,9 +37,10 @@ TIME = (
           min=0, open_min=True),
 )
 INTEGRATOR = (
-    Param("method", "choice", "semi-implicit-euler", choices=("semi-implicit-euler", "velocity-verlet"),
+    Param("method", "choice", "semi-implicit-euler", choices=("semi-implicit-euler", "velocity-verlet", "forest-ruth"),
           doc="semi-implicit-euler: v += dt F/m, then x += dt v (first order); velocity-verlet: half kick, "
-              "drift, half kick (second order)"),
+              "drift, half kick (second order); forest-ruth: three Verlet steps of 1.35, -1.70, 1.35 dt (fourth "
+              "order, three force passes a step)"),
     Param("step", "choice", "fixed", choices=("fixed", "fisx", "cfl"),
           doc="step controller: fixed dt; fisx, the paper's rule (reciprocal spread of velocities and forces); "
               "cfl, the smallest of several physical limits times a safety factor"),
