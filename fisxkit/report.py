@@ -8,7 +8,8 @@ times finer than the finest rung. Errors, per run:
 * ``position_end``: RMS over the free (not fixed) particles, matched by id, of the position error at the last frame (m);
 * ``position_frames``: the same, averaged over every frame;
 * ``energy``: |E_end - E_ref,end| / |E_ref,0| (kinetic plus the dynamics' potentials);
-* ``momentum_drift``: |P_end - P_0| / (sum m |v|)_0.
+* ``momentum``: |P_end - P_ref,end| / (sum m |v|)_end, the error in the final momentum (external
+  forces such as gravity or impulses move P in both runs alike).
 
 Time is the minimum over ``repeats`` runs of the stepping alone (compilation happens in a
 warm-up run and is excluded). Outputs: ``accuracy.csv``, ``accuracy.png`` (log-log error
@@ -31,7 +32,7 @@ from .simulation import Simulation
 
 SETTINGS = [("semi-implicit-euler", "fixed"), ("velocity-verlet", "fixed"),
             ("semi-implicit-euler", "cfl"), ("velocity-verlet", "cfl"), ("forest-ruth", "fixed")]
-MEASURES = ("position_end", "position_frames", "energy", "momentum_drift")
+MEASURES = ("position_end", "position_frames", "energy", "momentum")
 
 
 def _variant(config, method, step, value, frames):
@@ -52,8 +53,7 @@ def _energy(sim):
 def _trajectory(config):
     """Positions after every frame, final energy and momentum, and the stepping time."""
     sim = Simulation(config)
-    e0, p0 = _energy(sim), sim.momentum()
-    scale = float(np.sum(sim.state.mass[:, None] * np.abs(sim.velocities))) or 1.0
+    e0 = _energy(sim)
     frames = []
     t0 = time.perf_counter()
     for _ in range(config.time["frames"]):
@@ -61,7 +61,9 @@ def _trajectory(config):
         s = sim.state
         frames.append((s.id[~s.fixed].copy(), s.position[~s.fixed].copy()))
     seconds = time.perf_counter() - t0
-    return {"frames": frames, "e0": e0, "energy": _energy(sim), "drift": float(np.linalg.norm(sim.momentum() - p0)) / scale,
+    s = sim.state
+    scale = float(np.sum(s.mass[~s.fixed, None] * np.abs(s.velocity[~s.fixed]))) or 1.0
+    return {"frames": frames, "e0": e0, "energy": _energy(sim), "momentum": sim.momentum(), "scale": scale,
             "seconds": seconds, "steps": sim.state.step}
 
 
@@ -72,7 +74,10 @@ def _analytic(config, frames):
     e0 = _energy(sim)
     dt = config.time["frame_time"]
     free = ~sim.state.fixed
-    return {"frames": [(sim.state.id[free], exact(dt * (k + 1))[free]) for k in range(frames)], "e0": e0, "energy": e0}
+    g = np.asarray(config.dynamics.get("gravity", {}).get("g", (0.0, 0.0, 0.0)), float)
+    momentum = sim.momentum() + sim.state.mass[free].sum() * g * dt * frames  # gravity: the only external force
+    return {"frames": [(sim.state.id[free], exact(dt * (k + 1))[free]) for k in range(frames)], "e0": e0, "energy": e0,
+            "momentum": momentum}
 
 
 def _rms(run, ref) -> float:
@@ -114,7 +119,7 @@ def accuracy(path, out, rungs=4, repeats=2, frames=None):
                          "seconds": best["seconds"], "steps": best["steps"],
                          "position_end": errors[-1], "position_frames": float(np.mean(errors)),
                          "energy": abs(best["energy"] - ref["energy"]) / (abs(ref["e0"]) or 1.0),
-                         "momentum_drift": best["drift"]})
+                         "momentum": float(np.linalg.norm(best["momentum"] - ref["momentum"])) / best["scale"]})
     _write_csv(out / "accuracy.csv", rows)
     _plot(out / "accuracy.png", rows, config.scene["name"])
     (out / "accuracy.md").write_text(_summary(rows, config, reference, frames))

@@ -212,7 +212,7 @@ class Runner:
                     f"spanning x {lo[0]:.3g}..{hi[0]:.3g}, y {lo[1]:.3g}..{hi[1]:.3g}, z {lo[2]:.3g}..{hi[2]:.3g} m")
             if "temperature" in s.arrays:
                 t = s.temperature[mine]
-                text += f", temperature {t.mean():.4g} K ({t.min():.4g}..{t.max():.4g})"
+                text += f", temperature {t.mean():.5g} K ({t.min():.5g}..{t.max():.5g})"
             lines.append(text)
             if s.fixed.any() and not s.fixed[mine].any():
                 lines.append("    " + _quadrants(p, s.position[s.fixed]))

@@ -6,10 +6,13 @@ Step order (every step)::
     2. forces: zero accumulators; for each phase in order, one fused neighbour traversal of
        every pair dynamic of that phase; then bond loops (binders); then body forces (gravity)
     3. controllers at "after-forces"
-    4. step size from the step controller (``fixed`` or ``fisx``), cut so the frame ends exactly
+    4. step size from the step controller (``fixed``, ``fisx`` or ``cfl``), cut so the frame ends
+       exactly
     5. stability check on the step about to be taken: non-finite values, or a particle that
        would move more than ``integrator.max_move`` of its radii, stop the run with
-       :class:`~fisxkit.errors.SimulationFailure` while the state is still the last good one
+       :class:`~fisxkit.errors.SimulationFailure` while the state is still the last good one;
+       then controllers at "before-drift" (``ctx.dt`` is the step about to be taken: impulses
+       give their opening share here)
     6. integrate (semi-implicit Euler: v += dt F/m, x += dt v; or velocity Verlet: half kick,
        drift, and the closing half kick after the next force pass; fixed particles never
        move), then advance other fields from their rates (temperature += dt heat / capacity)
@@ -31,7 +34,7 @@ from .registry import load, registry as default_registry
 from .scene import schema
 from .stepping import make_step_controller
 
-POINTS = ("start-of-step", "after-forces", "end-of-step", "end-of-frame")
+POINTS = ("start-of-step", "after-forces", "before-drift", "end-of-step", "end-of-frame")
 PARTICLE_COLUMNS = ("a", "b", "c")  # columns of the topology tables that hold particle indices
 # Forest-Ruth (Yoshida) fourth-order composition: velocity Verlet steps of w1, w0, w1 times dt
 _CBRT2 = 2.0 ** (1.0 / 3.0)
@@ -46,6 +49,7 @@ class Context:
         self._sim = sim
         self.rng = np.random.default_rng(sim.config.scene["seed"] + 1)
         self.dt = 0.0
+        self.point = ""  # the point of the step the controllers run at (a controller may run at several)
         self.ledger = {"emitted": 0, "emitted_mass": 0.0, "removed": 0, "removed_mass": 0.0}
 
     @property
@@ -155,6 +159,7 @@ class Simulation:
     def _run_controllers(self, point):
         if self.controllers[point]:
             t0 = _time.perf_counter()
+            self.ctx.point = point
             for ctl in self.controllers[point]:
                 ctl(self.ctx)
             self.timings.tick("controllers", t0)
@@ -176,6 +181,11 @@ class Simulation:
         bad, worst = integrate.check_step(s.position, s.velocity, s.force, s.inv_mass, s.radius, first, kick)
         if bad or worst > self.max_move:
             self._fail(first, bad, kick)
+        self.ctx.dt = dt
+        if self.controllers["before-drift"]:
+            self.timings.tick("step size, check, integrate", t0)
+            self._run_controllers("before-drift")
+            t0 = _time.perf_counter()
         if self.verlet:
             for k, w in enumerate(self.substeps):  # Forest-Ruth: three Verlet steps of w dt
                 if k:  # the force pass times itself

@@ -157,6 +157,7 @@ class SceneInfo:
     nodes: list  # node paths, e.g. "/tank/lid"
     dynamics: list
     fields: frozenset  # particle fields the declared dynamics bring, with the core ones
+    filled: tuple = ()  # the node paths in ``nodes`` that controllers fill (an emitter's /NAME)
 
 
 @dataclass(frozen=True)

@@ -26,13 +26,13 @@ def fisxkit_plugins():
                   "travelled at the (constant) speed", min=0, open_min=True),
             Param("spacing", "float", None, "m", "distance between neighbours in a shot (default the particle "
                   "diameter)", min=0, open_min=True),
-            Param("nx", "int", 4, min=1, doc="rectangle: particles across"),
-            Param("ny", "int", 4, min=1, doc="rectangle: particles along"),
+            Param("nx", "int", None, min=1, doc="rectangle: particles across (default 4)"),
+            Param("ny", "int", None, min=1, doc="rectangle: particles along (default 4)"),
             Param("nozzle_radius", "float", None, "m", "circle: radius of the disc", min=0, open_min=True),
-            Param("layers", "int", 2, min=1, doc="tetrahedron: layers (1, 4, 10, 20 ... particles)"),
-            Param("source", "str", None, doc="node: path of the node whose particles emit"),
+            Param("layers", "int", None, min=1, doc="tetrahedron: layers, 1, 4, 10, 20 ... particles (default 2)"),
+            Param("source", "str", None, doc="node: path of the scene node whose particles emit"),
             Param("randomise", "bool", None, doc="turn each shot by a random angle about the axis (default: "
-                  "true for circle and tetrahedron); the angles follow from scene.seed"),
+                  "true for circle and tetrahedron; not for node); the angles follow from scene.seed"),
             Param("spread", "float", 0.0, "deg", "half-angle of a random cone about the axis for each "
                   "particle's velocity", min=0),
             Param("start", "float", 0.0, "s", "time of the first shot", min=0),

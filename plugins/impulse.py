@@ -8,11 +8,12 @@ from fisxkit.spec import ControllerSpec, Param
 @hookimpl
 def fisxkit_plugins():
     return [ControllerSpec(
-        name="impulse", kernel="fisxkit_plugins.kernels.impulse:Impulse", at=("end-of-step",),
+        name="impulse", kernel="fisxkit_plugins.kernels.impulse:Impulse", at=("before-drift", "end-of-step"),
         doc="Each step adds to the selected free particles' velocities the exact integral of the force over the "
             "part of the step inside the active window, shared by `distribute`, so the selection's momentum "
-            "changes by exactly the declared impulse. With frame: body, the direction turns with the frame of "
-            "three of the selection's particles (frame_ids).",
+            "changes by exactly the declared impulse. It enters the integrator like any force: all of it before "
+            "the drift (semi-implicit Euler), or half before and half after (Verlet, Forest-Ruth). With frame: "
+            "body, the direction turns with the frame of three of the selection's particles (frame_ids).",
         params=SELECT + (
             Param("direction", "vec3", doc="direction of the force (in the world at t = 0, for frame: body)"),
             Param("frame", "choice", "world", choices=("world", "body"),

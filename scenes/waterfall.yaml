@@ -25,7 +25,7 @@ nodes:
     size: [1.2, 0.6, 0.2]
     spacing: 0.08
     transform: {translate: [-0.5, 0, 0.8]}
-  - name: tray              # catches everything, the ledge stands in it
+  - name: tray              # the ledge stands in it; what splashes over its rim is removed below
     kind: tray
     material: rock
     fixed: true

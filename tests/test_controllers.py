@@ -225,7 +225,15 @@ def test_signal_forms_and_their_exact_integrals():
      "0.0008 m apart, less than the spacing 0.02 m; lower the rate or raise the speed"),
     ("{type: emitter, material: w, speed: {keyframes: [[0, 1], [1, 2]]}}",
      "controllers[0] (emitter): key 'speed': a continuous stream (no rate) needs a constant speed > 0; give a rate "
-     "(particles/s) for a varying or zero speed"),
+     "(particles/s) for a varying speed"),
+    ("{type: emitter, material: w, layers: 3}", "controllers[0] (emitter): key 'layers': layers applies to shape "
+     "tetrahedron, not rectangle"),
+    ("{type: emitter, material: w, shape: tetrahedron, speed: 0, rate: 100}",
+     "controllers[0] (emitter): key 'rate': shots would overlap: at 100 particles/s and speed 0 m/s they leave 0 m "
+     "apart, less than the shot depth plus spacing 0.0363 m; lower the rate or raise the speed"),
+    ("{type: emitter, material: w, shape: node, source: /emitter}",
+     "controllers[0] (emitter): key 'source': expected a scene node (its particles at the start set the shot), got "
+     "'/emitter'; scene nodes: none"),
     ("{type: emitter, material: w, speed: {keyframes: [[1, 1], [0, 2]]}}",
      "controllers[0] (emitter): key 'speed': keyframes: times must not decrease, got [1.0, 0.0] (values in m/s)"),
     ("{type: emitter, material: w, temperature: 300}",
@@ -305,3 +313,40 @@ def test_a_controller_may_select_the_node_an_emitter_fills():
         validate(text, "bad.yaml")
     assert str(err.value) == ("bad.yaml:7:30: controllers[2] (hold-temperature): key 'nodes': unknown node /jets; "
                               "declared: /jet; did you mean '/jet'?")
+
+
+@pytest.mark.parametrize("method,exact", [("semi-implicit-euler", False), ("velocity-verlet", True), ("forest-ruth", True)])
+def test_a_thrust_enters_the_integrator_like_any_force(method, exact):
+    """One free 0.1 kg particle under a constant 1 N thrust: Verlet integrates a constant force
+    exactly (x = F t^2 / 2m), semi-implicit Euler to first order; the momentum is exact in both."""
+    sim = scene(f"""
+        scene: {{name: thrust}}
+        time: {{frames: 3, frame_time: 0.02}}
+        integrator: {{method: {method}, step: fixed, dt: 1.0e-2}}
+        materials: {{m: {{radius: 0.05, mass: 0.1}}}}
+        nodes:
+          - {{name: p, kind: particles, material: m, points: [[0, 0, 0]]}}
+        dynamics:
+          repulsion: {{}}
+        controllers:
+          - {{type: impulse, nodes: [/p], direction: [1, 0, 0], force: 1.0}}
+        """)
+    sim.run()
+    assert sim.velocities[0, 0] == pytest.approx(0.6, abs=1e-12)
+    x = sim.positions[0, 0]
+    if exact:
+        assert x == pytest.approx(0.5 * 10.0 * 0.06 ** 2, abs=1e-12)
+    else:
+        assert x == pytest.approx(10.0 * 0.01 ** 2 * (1 + 2 + 3 + 4 + 5 + 6), abs=1e-12)  # x += dt v after v += dt F/m
+
+
+def test_an_impulse_may_act_on_particles_an_emitter_makes_later():
+    sim = stream("nx: 2, ny: 2, speed: 1.0, position: [0, 0, 1], rate: 200",
+                 extra="""
+      - {type: impulse, materials: [w], direction: [1, 0, 0], force: 2.0}""")
+    sim.run()
+    s = sim.state
+    older = s.id < s.next_id - 4  # all but the shot emitted at the last step's end
+    assert older.sum() == 20 and np.all(s.velocity[older, 0] > 0) and np.all(s.velocity[~older, 0] == 0)
+    # the whole thrust went into the emitted particles: 2 N over 0.1 s, less the last step's
+    np.testing.assert_allclose(sim.momentum()[0], sim.controller_list[1].delivered[0], rtol=1e-12)

@@ -69,6 +69,9 @@ def extract(points, radii, support=SUPPORT, cell=CELL, max_cells=MAX_CELLS, smoo
     contour.ComputeNormalsOff()
     contour.ComputeGradientsOff()
     contour.ComputeScalarsOff()
+    contour.Update()
+    if contour.GetOutput().GetNumberOfPoints() == 0:
+        return vtkPolyData()  # particles too sparse for a surface (the smoother would warn)
     last = contour
     if smoothing:
         smooth = vtkWindowedSincPolyDataFilter()

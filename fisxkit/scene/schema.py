@@ -328,7 +328,8 @@ def _controllers(c, value, reg, dynamics, materials, nodes):
             check = getattr(load_plugin(spec.kernel, spec), "check", None)
             try:
                 if check is not None:
-                    check(params, SceneInfo(materials, paths, list(dynamics), frozenset(have)))
+                    check(params, SceneInfo(materials, paths, list(dynamics), frozenset(have),
+                                            tuple(paths[len(nodes):])))
             except ValueError as exc:
                 key = getattr(exc, "key", "")
                 c.add(path + ((key,) if key else ()), where, key, str(exc))

@@ -19,9 +19,9 @@ def pattern(params, spacing) -> np.ndarray:
     """The shot's particle offsets in the nozzle frame (axis along z), centred on the nozzle."""
     shape = params["shape"]
     if shape == "rectangle":
-        i, j = np.meshgrid(np.arange(params["nx"]), np.arange(params["ny"]), indexing="ij")
-        pts = np.stack([i.ravel() - (params["nx"] - 1) / 2, j.ravel() - (params["ny"] - 1) / 2,
-                        np.zeros(i.size)], axis=1) * spacing
+        nx, ny = params["nx"] or 4, params["ny"] or 4
+        i, j = np.meshgrid(np.arange(nx), np.arange(ny), indexing="ij")
+        pts = np.stack([i.ravel() - (nx - 1) / 2, j.ravel() - (ny - 1) / 2, np.zeros(i.size)], axis=1) * spacing
     elif shape == "circle":
         rows = int(params["nozzle_radius"] / spacing) + 1
         pts = [((x + 0.5 * (j % 2)) * spacing, j * spacing * math.sqrt(3) / 2)
@@ -29,7 +29,7 @@ def pattern(params, spacing) -> np.ndarray:
         pts = np.array([(x, y, 0.0) for x, y in pts if math.hypot(x, y) <= params["nozzle_radius"] + 1e-12])
     elif shape == "tetrahedron":
         e = np.array([[1, 0, 0], [0.5, math.sqrt(3) / 2, 0], [0.5, math.sqrt(3) / 6, math.sqrt(2 / 3)]])
-        n = params["layers"]
+        n = params["layers"] or 2
         pts = np.array([a * e[0] + b * e[1] + c * e[2] for c in range(n) for b in range(n - c)
                         for a in range(n - b - c)]) * spacing
         pts = pts - pts.mean(axis=0)
@@ -54,9 +54,13 @@ class Emitter:
         if material not in scene.materials:
             raise ParamError("material", f"unknown material {material!r}; declared: {', '.join(scene.materials)}")
         shape = params["shape"]
-        for key, owner in (("nozzle_radius", "circle"), ("source", "node")):
+        for key, owner in (("nx", "rectangle"), ("ny", "rectangle"), ("nozzle_radius", "circle"),
+                           ("layers", "tetrahedron"), ("source", "node")):
             if params[key] is not None and shape != owner:
                 raise ParamError(key, f"{key} applies to shape {owner}, not {shape}")
+        if shape == "node" and params["randomise"]:
+            raise ParamError("randomise", "shape node emits from its source's particles as they are: it cannot "
+                                          "be turned")
         if not any(params["direction"]):
             raise ParamError("direction", "direction must not be zero")
         if shape == "circle" and params["nozzle_radius"] is None:
@@ -64,8 +68,9 @@ class Emitter:
         if shape == "node":
             if params["source"] is None:
                 raise ParamError("shape", "shape node needs source: the path of the emitting node")
-            if params["source"] not in scene.nodes:
-                raise ParamError("source", f"unknown node {params['source']!r}; declared: {', '.join(scene.nodes)}")
+            if params["source"] not in scene.nodes or params["source"] in scene.filled:
+                raise ParamError("source", f"expected a scene node (its particles at the start set the shot), got "
+                                           f"{params['source']!r}; scene nodes: {', '.join(n for n in scene.nodes if n not in scene.filled) or 'none'}")
         if params["temperature"] is not None and "temperature" not in scene.fields:
             raise ParamError("temperature", "emitting at a temperature needs the thermal dynamic; declare it "
                                             "under dynamics")
@@ -79,15 +84,18 @@ class Emitter:
         speed = params["speed"]
         if params["rate"] is None and (speed.kind != "constant" or speed.args[0] <= 0):
             raise ParamError("speed", "a continuous stream (no rate) needs a constant speed > 0; give a rate "
-                                      "(particles/s) for a varying or zero speed")
-        if shape in ("rectangle", "circle") and params["rate"] is not None:
+                                      "(particles/s) for a varying speed")
+        if shape != "node" and params["rate"] is not None:
             mat = scene.materials[material]
             spacing = params["spacing"] or 2 * mat["radius"]
-            gap = speed.bounds[0] * len(pattern(params, spacing)) / params["rate"]
-            if gap < spacing * (1 - 1e-9):
+            local = pattern(params, spacing)
+            depth = float(np.ptp(local[:, 2])) if len(local) else 0.0  # the shot's extent along the axis
+            gap = speed.bounds[0] * len(local) / params["rate"]
+            if gap < (spacing + depth) * (1 - 1e-9):
                 raise ParamError("rate", f"shots would overlap: at {params['rate']:g} particles/s and speed "
                                          f"{speed.bounds[0]:g} m/s they leave {gap:.3g} m apart, less than the "
-                                         f"spacing {spacing:.3g} m; lower the rate or raise the speed")
+                                         f"{'shot depth plus ' if depth else ''}spacing {spacing + depth:.3g} m; "
+                                         f"lower the rate or raise the speed")
 
     def __init__(self, params, ctx):
         self.p = params
@@ -105,6 +113,9 @@ class Emitter:
         if params["shape"] == "node":
             self.source = Selection({"nodes": [params["source"]]})
             count = len(self.source(ctx))
+            if not count:
+                raise ValueError(f"emitter {params['name']!r}: its source {params['source']} has no particles at the "
+                                 f"start; shape node emits one particle from each")
         else:
             count = len(self.local)
         rate = params["rate"] or count * params["speed"].args[0] / self.spacing

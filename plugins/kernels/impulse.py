@@ -31,9 +31,10 @@ class Impulse:
         if params["stop"] is not None and params["stop"] <= params["start"]:
             raise ParamError("stop", f"stop ({params['stop']:g} s) must be later than start ({params['start']:g} s)")
         d = params["distribute"]
-        if d not in ("mass", "equal") and d not in scene.fields:
-            raise ParamError("distribute", f"expected mass, equal or a particle field; the scene's fields are "
-                                           f"{', '.join(sorted(scene.fields))}")
+        scalars = sorted(scene.fields - {"id", "fixed", "material", "node", "inv_mass", "position", "velocity", "force"})
+        if d not in ("mass", "equal") and d not in scalars:
+            raise ParamError("distribute", f"expected mass, equal or a scalar particle field ({', '.join(scalars)}), "
+                                           f"got {d!r}")
         ids = params["frame_ids"]
         if ids is not None and (len(ids) != 3 or not all(isinstance(i, int) and not isinstance(i, bool) for i in ids)):
             raise ParamError("frame_ids", f"expected the ids of three particles, got {ids!r}")
@@ -52,17 +53,22 @@ class Impulse:
             self.force, self.stop = params["force"], params["stop"] if params["stop"] is not None else math.inf
         idx = self.select(ctx)
         idx = idx[~ctx.state.fixed[idx]]
-        if not len(idx):
-            raise ValueError(f"impulse: no free particle matches nodes {params['nodes']}, materials "
-                             f"{params['materials']}, ids {params['ids']}")
         self.frame_ids = None
         if params["frame"] == "body":
+            if len(idx) < 3 and not params["frame_ids"]:
+                raise ValueError(f"impulse: frame: body needs three free particles at the start to define the "
+                                 f"body's frame; nodes {params['nodes']}, materials {params['materials']}, ids "
+                                 f"{params['ids']} select {len(idx)}")
             self.frame_ids = np.asarray(params["frame_ids"] or self._spanning(ctx.state.position[idx], ctx.state.id[idx]))
             missing = np.setdiff1d(self.frame_ids, ctx.state.id)
             if len(missing):
                 raise ValueError(f"impulse: frame_ids {missing.tolist()} are not particles of the scene")
             self.local = body_frame(self._frame_points(ctx)).T @ self.direction
         self.delivered = np.zeros(3)  # total impulse given so far (N s)
+        # the share given before the drift: a force enters semi-implicit Euler whole there, and
+        # a Verlet step half in its opening kick and half in its closing one
+        self.opening = 1.0 if ctx.config.integrator["method"] == "semi-implicit-euler" else 0.5
+        self._pending = 0.0  # the impulse of the step being taken (N s)
 
     @staticmethod
     def _spanning(pos, ids):
@@ -86,12 +92,18 @@ class Impulse:
         return body_frame(self._frame_points(ctx)) @ self.local
 
     def __call__(self, ctx):
-        t1 = ctx.time
-        t0 = t1 - ctx.dt
-        lo, hi = max(t0, self.p["start"]), min(t1, self.stop)
-        if hi <= lo:
+        """Before the drift (time: the step's start) the opening share; at the step's end the rest."""
+        if ctx.point == "before-drift":
+            lo, hi = max(ctx.time, self.p["start"]), min(ctx.time + ctx.dt, self.stop)
+            self._pending = self.force.integral(lo, hi) if hi > lo else 0.0
+            self._give(ctx, self.opening * self._pending)
+        else:
+            self._give(ctx, (1.0 - self.opening) * self._pending)
+            self._pending = 0.0
+
+    def _give(self, ctx, j):
+        if j == 0.0:
             return
-        j = self.force.integral(lo, hi)
         s = ctx.state
         idx = self.select(ctx)
         idx = idx[~s.fixed[idx]]
