@@ -75,6 +75,9 @@ class CFL:
         self.counts: dict[str, int] = {}
         self.limit = ""
         self.proximity = None  # the backend's near(state, skin), for criteria that act only near contact
+        # each dynamic's time_step, and whether it limits only the particles near a contact
+        self.time_steps = [(d, d.module.time_step, "near" in inspect.signature(d.module.time_step).parameters)
+                           for d in model.dynamics if hasattr(d.module, "time_step")]
 
     def limits(self, state) -> dict:
         free = ~state.fixed
@@ -87,12 +90,9 @@ class CFL:
                 out["speed"] = float(np.min(r / speed)) if speed.max() > 0 else math.inf
                 out["force"] = float(np.min(np.sqrt(2 * r * m / force))) if force.max() > 0 else math.inf
         near = None
-        for d in self.model.dynamics:
-            fn = getattr(d.module, "time_step", None)
-            if fn is None:
-                continue
+        for d, fn, local in self.time_steps:
             kwargs = {}
-            if "near" in inspect.signature(fn).parameters and self.proximity is not None:
+            if local and self.proximity is not None:
                 if near is None:  # particles close enough to touch within a few steps
                     near = self.proximity(state, min(SKIN * self.safety, 1.0))  # the search covers one skin
                 kwargs["near"] = near
