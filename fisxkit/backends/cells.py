@@ -139,64 +139,69 @@ def vertex_lists(cells, n):
     return np.cumsum(start), item[order].astype(np.int64)
 
 
+@njit(cache=True)
+def _cell_coords(c, nx, ny):
+    cz = c // (nx * ny)
+    cy = (c - cz * nx * ny) // nx
+    return c - cz * nx * ny - cy * nx, cy, cz
+
+
+@njit(cache=True)
+def _touches_particle(i, pos, radius, cell, cell_start, order, nx, ny, nz, skin):
+    """Another particle within (1 + skin) (r_i + r_j) of particle i, searched two cells away."""
+    cx, cy, cz = _cell_coords(cell[i], nx, ny)
+    for qz in range(max(cz - 2, 0), min(cz + 3, nz)):
+        for qy in range(max(cy - 2, 0), min(cy + 3, ny)):
+            for qx in range(max(cx - 2, 0), min(cx + 3, nx)):
+                q = qx + nx * (qy + ny * qz)
+                for s in range(cell_start[q], cell_start[q + 1]):
+                    j = order[s]
+                    reach = (1.0 + skin) * (radius[i] + radius[j])
+                    d2 = (pos[i, 0] - pos[j, 0]) ** 2 + (pos[i, 1] - pos[j, 1]) ** 2 + (pos[i, 2] - pos[j, 2]) ** 2
+                    if j != i and d2 < reach * reach:
+                        return True
+    return False
+
+
+@njit(cache=True)
+def _in_box(i, pos, cell, nx, ny, nz, box_start, box_items, box_lo, box_hi, margin):
+    """Particle i inside a box (grown by ``margin``) binned in a cell up to two away."""
+    cx, cy, cz = _cell_coords(cell[i], nx, ny)
+    for qz in range(max(cz - 2, 0), min(cz + 3, nz)):
+        for qy in range(max(cy - 2, 0), min(cy + 3, ny)):
+            for qx in range(max(cx - 2, 0), min(cx + 3, nx)):
+                q = qx + nx * (qy + ny * qz)
+                for e in range(box_start[q], box_start[q + 1]):
+                    f = box_items[e]
+                    inside = True
+                    for k in range(3):
+                        if pos[i, k] < box_lo[f, k] - margin or pos[i, k] > box_hi[f, k] + margin:
+                            inside = False
+                    if inside:
+                        return True
+    return False
+
+
 @njit(parallel=True, cache=True)
-def _near(pos, radius, candidates, cell, cell_start, order, nx, ny, nz, skin, box_start, box_items, box_lo, box_hi,
-          margin, out):
-    """out[i]: a particle (of ``candidates``) is within (1 + skin) (r_i + r_j) of another
-    particle, or inside a face or segment box grown by ``margin`` more. Cells two away are
-    searched, so a skin up to one cell holds."""
+def _near_particles(pos, radius, candidates, cell, cell_start, order, nx, ny, nz, skin, out):
     for i in prange(pos.shape[0]):
-        out[i] = False
-        if not candidates[i]:
-            continue
-        c = cell[i]
-        cz = c // (nx * ny)
-        cy = (c - cz * nx * ny) // nx
-        cx = c - cz * nx * ny - cy * nx
-        found = False
-        for qz in range(max(cz - 2, 0), min(cz + 3, nz)):
-            for qy in range(max(cy - 2, 0), min(cy + 3, ny)):
-                for qx in range(max(cx - 2, 0), min(cx + 3, nx)):
-                    q = qx + nx * (qy + ny * qz)
-                    for s in range(cell_start[q], cell_start[q + 1]):
-                        j = order[s]
-                        if j == i:
-                            continue
-                        reach = (1.0 + skin) * (radius[i] + radius[j])
-                        d2 = 0.0
-                        for k in range(3):
-                            d2 += (pos[i, k] - pos[j, k]) ** 2
-                        if d2 < reach * reach:
-                            found = True
-                            break
-                    if not found and box_start.shape[0] > q + 1:
-                        for e in range(box_start[q], box_start[q + 1]):
-                            f = box_items[e]
-                            inside = True
-                            for k in range(3):
-                                if pos[i, k] < box_lo[f, k] - margin or pos[i, k] > box_hi[f, k] + margin:
-                                    inside = False
-                            if inside:
-                                found = True
-                                break
-                    if found:
-                        break
-                if found:
-                    break
-            if found:
-                break
-        out[i] = found
+        out[i] = candidates[i] and _touches_particle(i, pos, radius, cell, cell_start, order, nx, ny, nz, skin)
+
+
+@njit(parallel=True, cache=True)
+def _near_boxes(pos, candidates, cell, nx, ny, nz, box_start, box_items, box_lo, box_hi, margin, out):
+    for i in prange(pos.shape[0]):
+        if candidates[i] and not out[i]:
+            out[i] = _in_box(i, pos, cell, nx, ny, nz, box_start, box_items, box_lo, box_hi, margin)
 
 
 def near(cells: "CellList", pos, radius, candidates, skin, boxes=(), margin=0.0):
     """Mask of the ``candidates`` within (1 + skin) contact distance of another particle or, for
-    each (start, items, lo, hi) binning in ``boxes``, inside a box grown by ``margin``."""
+    each (start, items, lo, hi) binning in ``boxes``, inside a box grown by ``margin``. Cells two
+    away are searched, so a skin up to one cell holds."""
     out = np.zeros(pos.shape[0], np.bool_)
     nx, ny, nz = cells.dims
-    empty = (np.zeros(1, np.int64), np.zeros(0, np.int64), np.zeros((0, 3)), np.zeros((0, 3)))
-    for start, items, lo, hi in (list(boxes) or [empty]):
-        part = np.zeros(pos.shape[0], np.bool_)
-        _near(pos, radius, candidates & ~out, cells.cell, cells.cell_start, cells.order, nx, ny, nz, skin,
-              start, items, lo, hi, margin, part)
-        out |= part
+    _near_particles(pos, radius, candidates, cells.cell, cells.cell_start, cells.order, nx, ny, nz, skin, out)
+    for start, items, lo, hi in boxes:
+        _near_boxes(pos, candidates, cells.cell, nx, ny, nz, start, items, lo, hi, margin, out)
     return out
