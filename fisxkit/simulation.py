@@ -200,7 +200,6 @@ class Simulation:
             integrate.semi_implicit_euler(s.position, s.velocity, s.force, s.inv_mass, dt)
         self.timings.tick("step size, check, integrate", t0)
         self.backend.advance(s, dt)
-        self.ctx.dt = dt
         s.time += dt
         s.step += 1
         self._run_controllers("end-of-step")
@@ -238,13 +237,15 @@ class Simulation:
         self._unkicked = None
 
     # -- a changing particle count --------------------------------------------------
+    def _particle_columns(self):
+        """Every column of the topology tables that holds particle indices."""
+        return [table[col] for table in self.model.tables.values() for col in PARTICLE_COLUMNS if col in table]
+
     def bound_mask(self) -> np.ndarray:
         if self._bound is None or len(self._bound) != self.state.n:
             bound = np.zeros(self.state.n, bool)
-            for table in self.model.tables.values():
-                for col in PARTICLE_COLUMNS:
-                    if col in table:
-                        bound[table[col]] = True
+            for column in self._particle_columns():
+                bound[column] = True
             self._bound = bound
         return self._bound
 
@@ -262,10 +263,10 @@ class Simulation:
         start = s.n
         material = np.broadcast_to(values["material"], (k,))
         full = {name: np.broadcast_to(v, (k,) + s.arrays[name].shape[1:]) for name, v in values.items()}
-        names = self.model.material_names
-        for name in self.model.material_fields.get(names[0], {}) if names else ():
+        per = self.model.material_fields  # every material has the same settable fields
+        for name in next(iter(per.values()), {}):
             if name not in full:
-                full[name] = np.array([self.model.material_fields[names[m]][name] for m in material])
+                full[name] = np.array([per[self.model.material_names[m]][name] for m in material])
         full["fixed"] = np.zeros(k, bool)
         full["inv_mass"] = 1.0 / full["mass"]
         idx = s.append(full)
@@ -287,10 +288,8 @@ class Simulation:
         if self._unkicked is not None:
             self._unkicked = int((~drop[:self._unkicked]).sum())
         remap = s.remove(drop)
-        for table in self.model.tables.values():
-            for col in PARTICLE_COLUMNS:
-                if col in table:
-                    table[col][...] = remap[table[col]]
+        for column in self._particle_columns():
+            column[...] = remap[column]
         self.particles_changed(remap)
         self.ctx.ledger["removed"] += count
         self.ctx.ledger["removed_mass"] += mass
