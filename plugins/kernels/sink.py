@@ -1,16 +1,15 @@
 """Remove the free particles inside (or outside) a box."""
 import numpy as np
 
-from fisxkit.errors import ParamError
 from fisxkit.selection import check as check_selection
+
+from .walls import check_box
 
 
 class Sink:
     @staticmethod
     def check(params, scene):
-        if any(hi <= lo for lo, hi in zip(params["min"], params["max"])):
-            raise ParamError("max", f"max must exceed min on every axis, got min {list(params['min'])} "
-                                    f"and max {list(params['max'])}")
+        check_box(params)
         check_selection(params, scene)
 
     def __init__(self, params, ctx):

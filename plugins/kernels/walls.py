@@ -21,12 +21,17 @@ def _walls(pos, vel, inv_mass, lo, hi):
                     vel[i, k] = -vel[i, k]
 
 
+def check_box(params):
+    """``min`` and ``max`` of an axis-aligned box, max above min on every axis."""
+    if any(hi <= lo for lo, hi in zip(params["min"], params["max"])):
+        raise ParamError("max", f"max must exceed min on every axis, got min {list(params['min'])} "
+                                f"and max {list(params['max'])}")
+
+
 class Walls:
     @staticmethod
     def check(params, scene):
-        if any(hi <= lo for lo, hi in zip(params["min"], params["max"])):
-            raise ParamError("max", f"max must exceed min on every axis, got min {list(params['min'])} "
-                                    f"and max {list(params['max'])}")
+        check_box(params)
 
     def __init__(self, params, ctx):
         self.lo = np.asarray(params["min"], dtype=np.float64)
