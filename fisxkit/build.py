@@ -81,6 +81,11 @@ def mesh_edges(made):
     return np.unique(e, axis=0)
 
 
+def material_mass(material, radius):
+    """A particle's mass from its material: ``mass`` if given, else density x the sphere's volume."""
+    return material["mass"] if material.get("mass") is not None else material["density"] * 4.0 / 3.0 * math.pi * radius ** 3
+
+
 def make_particles(config, registry, rng, modules=None):
     """Run every node's generator and topology builders (numpy only).
 
@@ -132,12 +137,8 @@ def make_particles(config, registry, rng, modules=None):
         m = world[node.path]
         pos = pos @ m[:3, :3].T + m[:3, 3]
         radius = np.broadcast_to(np.asarray(made.get("radius", mat["radius"]), dtype=np.float64), (n,)).copy()
-        if "mass" in made:
-            mass = np.broadcast_to(np.asarray(made["mass"], dtype=np.float64), (n,)).copy()
-        elif mat["mass"] is not None:
-            mass = np.full(n, mat["mass"])
-        else:
-            mass = mat["density"] * 4.0 / 3.0 * math.pi * radius ** 3
+        mass = np.broadcast_to(np.asarray(made["mass"] if "mass" in made else material_mass(mat, radius),
+                                          dtype=np.float64), (n,)).copy()
         vel = np.empty((n, 3))
         vel[:] = node.velocity
         if "velocities" in made:

@@ -4,15 +4,11 @@ import zlib
 
 import numpy as np
 
+from fisxkit.build import material_mass
 from fisxkit.errors import ParamError
 from fisxkit.selection import Selection
 
 TOL = 1e-9  # relative slack on shot times, so a shot due exactly at a frame's end is not missed
-
-
-def material_mass(material):
-    r = material["radius"]
-    return material["mass"] if material.get("mass") is not None else material["density"] * 4 / 3 * math.pi * r ** 3
 
 
 def pattern(params, spacing) -> np.ndarray:
@@ -103,7 +99,7 @@ class Emitter:
         mat = ctx.config.materials[params["material"]]
         self.material = names.index(params["material"])
         self.radius = mat["radius"]
-        self.mass = material_mass(mat)
+        self.mass = material_mass(mat, self.radius)
         self.spacing = params["spacing"] or 2 * self.radius
         self.local = pattern(params, self.spacing)
         self.rotation = frame(params["direction"])
@@ -124,7 +120,7 @@ class Emitter:
         self.randomise = params["randomise"] if params["randomise"] is not None else \
             params["shape"] in ("circle", "tetrahedron")
         self.budget = ctx.config.scene.get("max_particles")
-        self.done = 0  # shots handled so far (emitted or skipped)
+        self.done = 0  # shots whose time has passed (emitted, dropped or skipped)
         self.emitted = 0
         self.skipped = 0
 
@@ -142,9 +138,12 @@ class Emitter:
         return not bursts or any(a - TOL * self.interval <= t < b - TOL * self.interval for a, b in bursts)
 
     # -- a shot ------------------------------------------------------------------------
+    def shot_time(self, k) -> float:
+        return self.p["start"] + k * self.interval
+
     def shot(self, ctx, k, now):
         """Positions, velocities of shot ``k`` at time ``now``."""
-        t_k = self.p["start"] + k * self.interval
+        t_k = self.shot_time(k)
         rng = ctx.rng_for(self.stream, k)
         speed = self.p["speed"](t_k)
         if self.p["shape"] == "node":
@@ -164,7 +163,7 @@ class Emitter:
             vel = self._spread(vel, speed, rng)
         if self.p["velocity_sigma"] > 0:
             vel = vel + rng.normal(0.0, self.p["velocity_sigma"], vel.shape)
-        return pos + vel * (now - t_k), vel, t_k
+        return pos + vel * (now - t_k), vel
 
     def _spread(self, vel, speed, rng):
         """Tilt each particle's axial velocity by a random angle, uniform over the cone's solid angle."""
@@ -185,13 +184,13 @@ class Emitter:
         while self.done < due:
             k = self.done
             self.done += 1
-            t_k = self.p["start"] + k * self.interval
+            t_k = self.shot_time(k)
             if not self.active(t_k) or (limit is not None and self.emitted + self.count > limit):
                 continue
             if self.budget is not None and total + self.count > self.budget:
                 self.skipped += 1
                 continue
-            pos, vel, t_k = self.shot(ctx, k, now)
+            pos, vel = self.shot(ctx, k, now)
             positions.append(pos)
             velocities.append(vel)
             if self.p["temperature"] is not None:
