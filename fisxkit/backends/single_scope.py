@@ -38,6 +38,7 @@ class SingleScope:
         self.static = {}  # per-particle arrays the kernels read that are not state fields
         self._sorted = {}
         self._buffers = {}
+        self._capacity = None  # the state capacity the per-particle arrays were sized for
         self.resize(state)
         self.update_params()
 
@@ -46,7 +47,7 @@ class SingleScope:
         capacity, so added particles need nothing here unless the store grew; removal (``remap``
         given: old index -> new) rebuilds what is indexed by particle (bonds, geometry vertices)."""
         cap = state.capacity
-        if remap is None and getattr(self, "_capacity", None) == cap:
+        if remap is None and self._capacity == cap:
             return
         self._capacity = cap
         model = self.model

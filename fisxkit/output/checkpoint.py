@@ -47,12 +47,14 @@ def restore(sim, path):
     now), tables, time, counters and the controllers' own state."""
     meta, arrays, tables = read_checkpoint(path)
     s = sim.state
-    def same(mine, theirs, rows=True):
+    def same(mine, theirs, first_axis=0):
+        """The same arrays by name, dtype and shape from axis ``first_axis`` on."""
         return set(mine) == set(theirs) and all(
-            mine[k].shape[rows:] == theirs[k].shape[rows:] and mine[k].dtype == theirs[k].dtype for k in mine)
+            mine[k].shape[first_axis:] == theirs[k].shape[first_axis:] and mine[k].dtype == theirs[k].dtype
+            for k in mine)
     ns = {len(v) for v in arrays.values()}
-    if (not same(s.arrays, arrays, rows=True) or len(ns) > 1 or set(tables) != set(sim.model.tables)
-            or not all(same(sim.model.tables[t], cols, rows=False) for t, cols in tables.items())
+    if (not same(s.arrays, arrays, first_axis=1) or len(ns) > 1 or set(tables) != set(sim.model.tables)  # any count
+            or not all(same(sim.model.tables[t], cols) for t, cols in tables.items())
             or not {"time", "step", "frame"} <= set(meta)
             or len(meta.get("controllers", sim.controller_list)) != len(sim.controller_list)):
         raise ValueError(f"{path} holds other particles, fields, topology or controllers than the scene builds; "
