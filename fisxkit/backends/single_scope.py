@@ -82,7 +82,6 @@ class SingleScope:
                 for o in self.plan.outputs(terms):
                     if o.name not in self._buffers or self._buffers[o.name].shape[1] != cap:
                         self._buffers[o.name] = np.zeros((self.nchunks, cap) + tuple(o.shape))
-        self.update_params()
 
     def update_params(self):
         """Re-read every dynamic's constants (after a controller changed them)."""
