@@ -12,9 +12,10 @@ Arguments are matched **by name**: geometry (``d``, ``ux uy uz`` the unit vector
 (``radius_i``) or bare for ``body``, table columns for ``bond``, and the kernel's constants
 (``constants(params)``, or the parameters themselves). An unknown name fails at load time.
 
-The generated module is written once to a file named by the hash of its source and of every
-plugin kernel module it uses (so editing a plugin invalidates it), and jitted with
-``cache=True``: a second run of the scene loads machine code from numba's cache.
+The generated module runs from its source in memory; a file of the same content, named by the
+hash of that source and of every plugin kernel module it uses (so editing a plugin invalidates
+it), is kept in the kernel cache (``fisxkit/cache.py``: folders only the user can write) so that
+``cache=True`` works: a second run of the scene loads machine code from numba's cache.
 
 Traversal: when every output of a phase has a reaction rule (Newton's third law: ``opposite``;
 a symmetric sum: ``equal``), each pair is visited once (half stencil) and the partner's share
@@ -24,9 +25,7 @@ particle visits all its neighbours and writes only its own accumulator.
 from __future__ import annotations
 
 import hashlib
-import importlib.util
 import inspect
-import os
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -34,20 +33,13 @@ from pathlib import Path
 import numba
 import numpy as np
 
+from .cache import import_source, kernel_folder, write_verified
 from .errors import PluginError
 
 GEOMETRY = ("d", "ux", "uy", "uz", "dx", "dy", "dz", "vn", "dvx", "dvy", "dvz")
 DV = {"vn", "dvx", "dvy", "dvz"}  # geometry that needs the velocities
 HALF_STENCIL = [(0, 0, 0), (1, 0, 0), (-1, 1, 0), (0, 1, 0), (1, 1, 0)] + [
     (x, y, 1) for y in (-1, 0, 1) for x in (-1, 0, 1)]
-
-
-def cache_dir() -> Path:
-    root = os.environ.get("FISXKIT_CACHE_DIR")
-    if root:
-        return Path(root)
-    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
-    return Path(base) / "fisxkit"
 
 
 @dataclass
@@ -425,7 +417,7 @@ def _phase_source(w, plan, phase):
             w(dd, f"a_{o.name}{comp} += p_{o.name}{comp}")
             if half:
                 sign = "-=" if o.reaction == "opposite" else "+="
-                idx = f"k, j" + (f", {comp[1:]}" if comp else "")
+                idx = "k, j" + (f", {comp[1:]}" if comp else "")
                 w(dd, f"buf_{o.name}[{idx}] {sign} p_{o.name}{comp}")
     if "faces" in kinds:
         _emit_shadow(w, d, plan, sterms, outputs, "faces", need)
@@ -752,22 +744,12 @@ def _source_hash(source: str, plan: Plan) -> str:
 
 
 def compile_module(plan: Plan, tables):
-    """Write the generated source (once, atomically) and import it."""
+    """The scene's kernel module, run from the generated source in memory; its file in the
+    kernel cache (checked, rewritten if it differs) is what numba keys its machine code on."""
     source = generate(plan, tables)
     digest = _source_hash(source, plan)
-    folder = cache_dir() / "kernels"
-    folder.mkdir(parents=True, exist_ok=True)
-    path = folder / f"fused_{digest}.py"
-    if not path.exists():
-        tmp = path.with_suffix(f".tmp{os.getpid()}")
-        tmp.write_text(source)
-        os.replace(tmp, path)
-    name = f"fisxkit_fused_{digest}"
-    if name in sys.modules:
-        return sys.modules[name]
-    spec = importlib.util.spec_from_file_location(name, path)
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[name] = module
-    spec.loader.exec_module(module)
-    module.SOURCE_PATH = str(path)
+    path = kernel_folder() / f"fused_{digest}.py"
+    write_verified(path, source)
+    module = import_source(f"fisxkit_fused_{digest}", source, path)
+    module.SOURCE, module.SOURCE_PATH = source, str(path)
     return module

@@ -198,8 +198,7 @@ class SingleScope:
                               f"for dynamics {who}: {first}; see `fisxkit kernel SCENE`") from exc
 
     def kernel_source(self) -> str:
-        with open(self.kernels.SOURCE_PATH) as fh:
-            return fh.read()
+        return self.kernels.SOURCE
 
 
 def _bond_csr(table, n):
