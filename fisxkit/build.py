@@ -137,14 +137,22 @@ def make_particles(config, registry, rng, modules=None):
         m = world[node.path]
         pos = pos @ m[:3, :3].T + m[:3, 3]
         radius = np.broadcast_to(np.asarray(made.get("radius", mat["radius"]), dtype=np.float64), (n,)).copy()
-        mass = np.broadcast_to(np.asarray(made["mass"] if "mass" in made else material_mass(mat, radius),
-                                          dtype=np.float64), (n,)).copy()
+        with np.errstate(over="ignore", under="ignore"):
+            mass = np.broadcast_to(np.asarray(made["mass"] if "mass" in made else material_mass(mat, radius),
+                                              dtype=np.float64), (n,)).copy()
         vel = np.empty((n, 3))
         vel[:] = node.velocity
         if "velocities" in made:
             vel += np.asarray(made["velocities"], dtype=np.float64) @ turn[node.path].T
         if node.velocity_sigma:
             vel += rng.normal(0.0, node.velocity_sigma, size=(n, 3))
+        with np.errstate(divide="ignore", over="ignore", invalid="ignore"):
+            derived = np.isfinite(pos).all() and np.isfinite(vel).all() and np.isfinite(radius).all() and \
+                np.all(radius > 0) and np.isfinite(mass).all() and np.all(mass > 0) and np.isfinite(1.0 / mass).all()
+        if not derived:
+            problem(node, (), node.path, "", "the node's particles get non-finite or non-positive positions, "
+                    "velocities, radii or masses (check its sizes, transform, radii and material)")
+            continue
         fixed = gen.fixed if node.fixed is None else node.fixed
         for table, cparams in node.components.items():
             try:

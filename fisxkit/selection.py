@@ -2,7 +2,7 @@
 shared by controllers, their validation and their evaluation."""
 from __future__ import annotations
 
-from .errors import ParamError
+from .errors import ParamError, excerpt
 from .scene.params import did_you_mean
 from .spec import Param
 
@@ -23,7 +23,7 @@ def check(params, scene):
                                   f"{', '.join(known) or 'none'}" + did_you_mean(unknown[0], known))
     ids = params.get("ids")
     if ids is not None and not all(isinstance(i, int) and not isinstance(i, bool) and i >= 0 for i in ids):
-        raise ParamError("ids", f"expected a list of particle ids (integers >= 0), got {ids!r}")
+        raise ParamError("ids", f"expected a list of particle ids (integers >= 0), got {excerpt(ids)}")
 
 
 class Selection:

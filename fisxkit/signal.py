@@ -18,6 +18,8 @@ from numbers import Real
 
 import numpy as np
 
+from .errors import excerpt
+
 FUNCTIONS = {"sine": ("mean", "amplitude", "period", "phase"), "exponential": ("start", "end", "tau")}
 FORMS = "a number, {keyframes: [[t, value], ...]}, {function: sine, mean, amplitude, period, phase} or " \
         "{function: exponential, start, end, tau}"
@@ -110,7 +112,7 @@ def parse(value) -> Signal:
         return Signal("keyframes", (times, tuple(float(f[1]) for f in frames)))
     name = value.get("function")
     if name not in FUNCTIONS:
-        raise ValueError(f"expected {FORMS}; got {value!r}")
+        raise ValueError(f"expected {FORMS}; got {excerpt(value)}")
     keys = FUNCTIONS[name]
     given = set(value) - {"function"}
     if given - set(keys):

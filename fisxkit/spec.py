@@ -162,15 +162,22 @@ class SceneInfo:
 
 @dataclass(frozen=True)
 class GeneratorSpec(PluginSpec):
-    """Builds a scene node's particles (and topology); ``kernel`` is ``module:function``."""
+    """Builds a scene node's particles (and topology); ``kernel`` is ``module:function``.
+    ``count`` (``module:function``, optional) bounds from above the particles a node will make,
+    from ``(params, material)`` alone, so a scene too large for memory is refused before the
+    generator allocates anything; without it the node is counted once it is built."""
 
     kind: str = "generator"
+    count: str = ""
     makes_particles: bool = True
     fixed: bool = False  # whether its particles are fixed unless the node says otherwise
 
 
 @dataclass(frozen=True)
 class BackendSpec(PluginSpec):
-    """Where and in what order kernels run; ``kernel`` is ``module:Class``."""
+    """Where and in what order kernels run; ``kernel`` is ``module:Class``.
+    ``bytes_per_particle``: what the backend allocates per particle beyond the state fields
+    (sorted copies, reduction buffers, cell lists), for the memory estimate."""
 
     kind: str = "backend"
+    bytes_per_particle: int = 0

@@ -49,7 +49,6 @@ from __future__ import annotations
 import copy
 import json
 import os
-import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -120,35 +119,14 @@ class Simplex:
 
     @classmethod
     def load(cls, path) -> "Simplex":
-        """Read a checkpoint file (as written by a run, ``Simulation.save`` or :meth:`save`)."""
-        path = Path(path)
-        if not path.is_file():
-            raise ToolkitError(f"{path}: no such file" if not path.exists() else f"{path}: not a file")
+        """Read a checkpoint file (as written by a run, ``Simulation.save`` or :meth:`save`),
+        checked as ``fisxkit/output/checkpoint.py`` reads one."""
+        from .files import InputError
+        from .output.checkpoint import read_checkpoint
         try:
-            if not zipfile.is_zipfile(path):  # np.load would try a .npy, then a pickle
-                raise ToolkitError(f"{path}: not a fisxkit checkpoint (not an .npz archive)")
-            z = np.load(path, allow_pickle=False)
-            with z:
-                if "meta" not in z.files:
-                    raise ToolkitError(f"{path}: not a fisxkit checkpoint (no 'meta' entry)")
-                meta = json.loads(str(z["meta"]))
-                arrays, tables = {}, {}
-                for key in z.files:
-                    parts = key.split("/")
-                    if parts[0] == "state" and len(parts) == 2:
-                        arrays[parts[1]] = z[key]
-                    elif parts[0] == "table" and len(parts) == 3:
-                        tables.setdefault(parts[1], {})[parts[2]] = z[key]
-                    elif key != "meta":
-                        raise ToolkitError(f"{path}: not a fisxkit checkpoint (unexpected entry '{key}')")
-        except ToolkitError:
-            raise
-        except (ValueError, EOFError, zipfile.BadZipFile) as exc:
-            raise ToolkitError(f"{path}: not a fisxkit checkpoint ({exc})") from None
-        except OSError as exc:
-            raise ToolkitError(f"{path}: cannot be read ({exc.strerror or exc})") from None
-        if not isinstance(meta, dict):
-            raise ToolkitError(f"{path}: not a fisxkit checkpoint (meta is not a JSON object)")
+            meta, arrays, tables = read_checkpoint(path)
+        except InputError as exc:
+            raise ToolkitError(str(exc)) from None
         return cls(arrays, tables, meta).check(str(path))
 
     def save(self, path):
@@ -223,8 +201,9 @@ def fuse(a: Simplex, b: Simplex, fill=None) -> Simplex:
       (one row, broadcast) for the other side's particles. Tables in both must have the same
       columns.
     - A field's dtype and row shape are a's; b's values must cast safely to it.
-    - ``meta`` is a's (time, step, frame), with ``scene`` ``"<a> + <b>"``, ``fused_from`` and
-      an empty ``scene_hash`` (the file no longer comes from one scene file).
+    - ``meta`` is a's (time, step, frame), with ``scene`` ``"<a> + <b>"``, ``fused_from``, an
+      empty ``scene_hash`` (the file no longer comes from one scene file) and a ``next_id``
+      above every fused id.
     """
     fill = dict(fill or {})
     a.check("the first state")
@@ -290,6 +269,8 @@ def fuse(a: Simplex, b: Simplex, fill=None) -> Simplex:
     meta["scene"] = f"{a.meta.get('scene', '?')} + {b.meta.get('scene', '?')}"
     meta["scene_hash"] = ""
     meta["fused_from"] = [a.meta.get("scene"), b.meta.get("scene")]
+    if len(arrays["id"]):  # ids are never reused: the next one follows every fused id
+        meta["next_id"] = max(int(arrays["id"].max()) + 1, int(meta.get("next_id", 0) or 0))
     return Simplex(arrays, tables, meta).check("the fused state")
 
 

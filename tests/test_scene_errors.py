@@ -251,7 +251,7 @@ def test_binders_dynamic_without_any_node_binders_is_refused():
 def test_missing_scene_file(tmp_path):
     result = run_cli("validate", str(tmp_path / "nope.yaml"), cwd=tmp_path)
     assert result.returncode == 2 and "Traceback" not in result.stderr
-    assert f"{tmp_path / 'nope.yaml'}: cannot read the scene file: No such file or directory" in result.stderr
+    assert f"{tmp_path / 'nope.yaml'}: no such file\n" in result.stderr
 
 
 def test_thin_hex_bed_makes_one_layer():

@@ -7,6 +7,7 @@ from __future__ import annotations
 import math
 from numbers import Integral, Real
 
+from ..errors import excerpt
 from ..spec import Param
 from .camera import PRESETS
 from .colors import COLORMAPS
@@ -65,16 +66,16 @@ def check(c, data, fields):
         c.add(path + ("camera", "position"), "render/camera", "position",
               "a camera position needs a focal_point too")
     if "size" in body and not _numbers(body["size"], integer=True, low=16):
-        c.add(path + ("size",), "render", "size", f"expected [width, height], two integers >= 16, got {body['size']!r}")
+        c.add(path + ("size",), "render", "size", f"expected [width, height], two integers >= 16, got {excerpt(body['size'])}")
     if body.get("range") is not None and not (_numbers(body["range"]) and body["range"][0] < body["range"][1]):
         c.add(path + ("range",), "render", "range", f"expected [low, high], two numbers with low < high, "
-              f"got {body['range']!r}")
+              f"got {excerpt(body['range'])}")
     if isinstance(out.get("field"), str) and out["field"] not in fields:
         from ..scene.params import did_you_mean
-        c.add(path + ("field",), "render", "field", f"unknown field {out['field']!r}; the frames will have: "
+        c.add(path + ("field",), "render", "field", f"unknown field {excerpt(out['field'])}; the frames will have: "
               f"{', '.join(sorted(fields))}" + did_you_mean(out["field"], fields))
     if isinstance(out.get("movie"), str) and not out["movie"].lower().endswith((".mp4", ".gif")):
-        c.add(path + ("movie",), "render", "movie", f"expected a file name ending in .mp4 or .gif, got {out['movie']!r}")
+        c.add(path + ("movie",), "render", "movie", f"expected a file name ending in .mp4 or .gif, got {excerpt(out['movie'])}")
     return out
 
 

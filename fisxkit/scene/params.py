@@ -5,7 +5,7 @@ import difflib
 import math
 from numbers import Integral, Real
 
-from ..errors import Problem
+from ..errors import Problem, excerpt
 from ..signal import parse as parse_signal
 from ..spec import REQUIRED, Param
 
@@ -69,7 +69,7 @@ class Checker:
 
     def value(self, value, p: Param, path, where):
         """Coerce one value to ``p``'s type, or report what was expected."""
-        bad = lambda: self.add(path, where, p.name, f"expected {_describe(p)}, got {_kind(value)} {value!r}")
+        bad = lambda: self.add(path, where, p.name, f"expected {_describe(p)}, got {_kind(value)} {excerpt(value)}")
         t = p.type
         if t == "float":
             if isinstance(value, bool) or not isinstance(value, Real) or not math.isfinite(value):
@@ -94,7 +94,7 @@ class Checker:
             return value
         elif t == "choice":
             if value not in p.choices:
-                self.add(path, where, p.name, f"expected one of: {', '.join(map(str, p.choices))}; got {value!r}"
+                self.add(path, where, p.name, f"expected one of: {', '.join(map(str, p.choices))}; got {excerpt(value)}"
                          + did_you_mean(value, p.choices))
                 return None
             return value
@@ -120,10 +120,10 @@ class Checker:
             return sig
         if p.min is not None and (value < p.min or (p.open_min and value == p.min)):
             op = ">" if p.open_min else ">="
-            self.add(path, where, p.name, f"expected a value {op} {p.min:g}{_unit(p)}, got {value!r}")
+            self.add(path, where, p.name, f"expected a value {op} {p.min:g}{_unit(p)}, got {excerpt(value)}")
             return None
         if p.max is not None and value > p.max:
-            self.add(path, where, p.name, f"expected a value <= {p.max:g}{_unit(p)}, got {value!r}")
+            self.add(path, where, p.name, f"expected a value <= {p.max:g}{_unit(p)}, got {excerpt(value)}")
             return None
         return value
 

@@ -12,10 +12,12 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import SceneError
+from ..errors import SceneError, excerpt
 from ..spec import Param, SceneInfo
+from . import bounds
 from .params import Checker, _kind, did_you_mean
 from .yamlmarks import load_marked
+from ..build import make_particles, material_mass
 from ..registry import load as load_plugin
 from ..state import CORE_FIELDS, INDEX_FIELDS
 
@@ -28,6 +30,8 @@ SCENE = (
     Param("name", "str", None, doc="scene name (default: the file's stem); names the output folder out/<name>"),
     Param("description", "str", "", doc="what the scene shows"),
     Param("seed", "int", 0, min=0, doc="seed of every random choice (jitter, emitters)"),
+    Param("max_memory", "float", None, "GiB", "refuse the scene if its estimated memory exceeds this (default: "
+          "the memory available on this machine)", min=0, open_min=True),
     Param("max_particles", "int", None, min=1, doc="particle budget: emitters skip shots that would take the "
           "scene beyond this many particles"),
 )
@@ -138,12 +142,14 @@ class SceneConfig:
 
 
 def load(path, registry=None) -> SceneConfig:
-    path = Path(path)
+    """Read (a regular UTF-8 file of bounded size) and :func:`validate` the scene at ``path``."""
+    from ..errors import Problem
+    from ..files import SCENE_BYTES, InputError, decode_utf8, read_bytes
     try:
-        text = path.read_text()
-    except OSError as exc:
-        from ..errors import Problem
-        raise SceneError([Problem(str(path), 0, 0, "", "", f"cannot read the scene file: {exc.strerror}")]) from None
+        text = decode_utf8(read_bytes(path, "scene file", SCENE_BYTES))
+    except InputError as exc:
+        message = str(exc).removeprefix(f"{path}: ")
+        raise SceneError([Problem(str(path), exc.line, exc.col, "", "", message)]) from None
     return validate(text, str(path), registry)
 
 
@@ -171,7 +177,7 @@ def validate(text: str, file: str = "<scene>", registry=None) -> SceneConfig:
                        extra=_backend_extra(reg, backend_raw.get("type", "single-scope")))
     if backend.get("type") and reg.get("backend", backend["type"]) is None:
         c.add(("backend", "type"), "backend", "type",
-              f"unknown backend {backend['type']!r}; installed: {', '.join(reg.names('backend'))}"
+              f"unknown backend {excerpt(backend['type'])}; installed: {', '.join(reg.names('backend'))}"
               + did_you_mean(backend["type"], reg.names("backend")))
     elif backend.get("type"):
         spec = reg.get("backend", backend["type"])
@@ -196,14 +202,22 @@ def validate(text: str, file: str = "<scene>", registry=None) -> SceneConfig:
                           {f.name for d in dynamics for f in reg.get("dynamic", d).fields})
     if render and output.get("vtp") is False:
         c.add(("output", "vtp"), "output", "vtp", "the render section draws the .vtp frames: set vtp: true")
-    scene["name"] = scene.get("name") or Path(file).stem
+    bounds.check_names(c, scene)
+    bounds.check_steps(c, time, integrator)
+    bounds.check_masses(c, materials, material_mass)
+    scene["name"] = scene.get("name") or bounds.default_name(Path(file).stem)
     config = SceneConfig(file, hashlib.sha256(text.encode()).hexdigest(), scene, time, integrator, backend,
                          materials, nodes, dynamics, controllers, output, reference, data, marked, render)
     # geometry: run each generator and topology builder (numpy only; nothing is compiled) on every
     # node that checked out, so a binder naming a particle the node lacks is found here too
-    from ..build import make_particles
+    shapes = {f.name: f.shape for d in dynamics for f in reg.get("dynamic", d).fields}
+    if not bounds.check_memory(c, config, reg, shapes):
+        raise SceneError(c.problems)
     seed = scene.get("seed")
-    _, topology, geometry_problems = make_particles(config, reg, np.random.default_rng(seed if isinstance(seed, int) else 0))
+    chunks, topology, geometry_problems = make_particles(config, reg, np.random.default_rng(seed if isinstance(seed, int) else 0))
+    made = {int(chunk["node"][0]): len(chunk["node"]) for chunk in chunks}  # counted as built (a mesh's)
+    if not geometry_problems and not bounds.check_memory(c, config, reg, shapes, made):
+        raise SceneError(c.problems)
     if not c.problems and not geometry_problems:
         for name in dynamics:
             spec = reg.get("dynamic", name)
@@ -369,8 +383,8 @@ def _node_list(c, items, path, parent, reg, materials, dynamics, components, out
         name = body.get("name")
         where = f"{parent}/{name}" if isinstance(name, str) else f"{parent}/[{i}]"
         if isinstance(name, str):
-            if "/" in name:
-                c.add(npath + ("name",), where, "name", "a node name may not contain '/'")
+            if bounds.name_problem(name):
+                c.add(npath + ("name",), where, "name", bounds.name_problem(name))
             if name in seen:
                 c.add(npath + ("name",), where, "name", f"two sibling nodes are named {name!r}")
             seen.add(name)
@@ -389,7 +403,7 @@ def _node_list(c, items, path, parent, reg, materials, dynamics, components, out
                           gen_params, npath, where, extra=tuple(body)) if gen else {}
         mat = core.get("material")
         if mat is not None and mat not in materials:
-            c.add(npath + ("material",), where, "material", f"unknown material {mat!r}; declared: "
+            c.add(npath + ("material",), where, "material", f"unknown material {excerpt(mat)}; declared: "
                   f"{', '.join(materials) or 'none'}" + did_you_mean(mat, materials))
         if gen is not None and gen.makes_particles and mat is None and "material" not in body:
             c.add(npath, where, "material", f"required, but missing: a {kind!r} node makes particles, "

@@ -2,14 +2,20 @@
 data and a map from each value's path to the line and column where it was written.
 
 Anchors, aliases and merge keys (``<<: *name``) read as plain data; any tag other than the
-standard scalar ones (``!!str``, ``!!int``, ``!!float`` ...) is refused, never constructed."""
+standard scalar ones (``!!str``, ``!!int``, ``!!float`` ...) is refused, never constructed.
+
+Before anything is built, one pass over the parser's events bounds what a small file can make
+a reader do (:data:`LIMITS`): nesting depth, the length of one value, and the number of values
+the scene holds once every alias is expanded (an alias bomb of a few hundred bytes would
+otherwise expand to billions). Integers must fit 64 bits and numbers must be finite."""
 from __future__ import annotations
 
+import math
 import re
 
 import yaml
 
-from ..errors import Problem, SceneError
+from ..errors import Problem, SceneError, excerpt
 
 
 class SceneLoader(yaml.SafeLoader):
@@ -48,8 +54,50 @@ _COLLECTION_TAGS = {_MAP_TAG, _SEQ_TAG} | {f"tag:yaml.org,2002:{t}" for t in ("o
 class _Refused(Exception):
     """A node the scene format does not accept (an unsafe or unknown tag, a recursive alias)."""
 
-    def __init__(self, node, message):
-        self.node, self.message = node, message
+    def __init__(self, node, message, kind="unsupported YAML"):
+        self.node, self.message, self.kind = node, message, kind
+
+
+LIMITS = {"depth": 64, "value_chars": 1 << 16, "values": 2_000_000}
+INT_LIMIT = 2 ** 63 - 1
+
+
+def _bounded(text, file):
+    """Check the event stream of ``text`` against :data:`LIMITS`; a SceneError at the first
+    excess. The parser is iterative, so this pass is safe on any input."""
+    sizes, stack = {}, []  # anchor -> expanded count; open collections: [anchor, count]
+    total = 0
+
+    def refuse(event, message):
+        mark = event.start_mark
+        raise SceneError([Problem(file, mark.line + 1, mark.column + 1, "", "", message)])
+
+    for event in yaml.parse(text, Loader=SceneLoader):
+        if isinstance(event, (yaml.MappingStartEvent, yaml.SequenceStartEvent)):
+            stack.append([event.anchor, 1])
+            if len(stack) > LIMITS["depth"]:
+                refuse(event, f"mappings and lists nest more than {LIMITS['depth']} levels deep")
+            continue
+        if isinstance(event, (yaml.MappingEndEvent, yaml.SequenceEndEvent)):
+            anchor, count = stack.pop()
+        elif isinstance(event, yaml.ScalarEvent):
+            if len(event.value) > LIMITS["value_chars"]:
+                refuse(event, f"a value of {len(event.value):,} characters; at most {LIMITS['value_chars']:,} "
+                              f"are allowed (give large data as a file)")
+            anchor, count = event.anchor, 1
+        elif isinstance(event, yaml.AliasEvent):
+            anchor, count = None, sizes.get(event.anchor, 1)
+        else:
+            continue
+        if anchor is not None:
+            sizes[anchor] = count
+        if stack:
+            stack[-1][1] += count
+        else:
+            total += count
+        if total + sum(c for _, c in stack) > LIMITS["values"]:
+            refuse(event, f"the scene holds more than {LIMITS['values']:,} values once its aliases are expanded; "
+                          f"use fewer aliases (or give large data as a file)")
 
 
 def _construct(node, path, marks, problems, file):
@@ -124,11 +172,17 @@ def _scalar(node, constructor):
         raise _Refused(node, f"the tag {_short(node.tag)} is not allowed in a scene (plain mappings, lists "
                              f"and scalars only)")
     try:
-        return constructor.construct_object(node, deep=True)
+        value = constructor.construct_object(node, deep=True)
     except yaml.YAMLError:
         raise
     except Exception:  # an explicit tag on a value it cannot read, e.g. "!!int abc"
-        raise _Refused(node, f"{node.value!r} is not a valid {_short(node.tag)} value") from None
+        raise _Refused(node, f"{excerpt(node.value)} is not a valid {_short(node.tag)} value") from None
+    if isinstance(value, int) and not isinstance(value, bool) and abs(value) > INT_LIMIT:
+        raise _Refused(node, f"an integer of {len(node.value.strip('+-'))} digits does not fit 64 bits (at most "
+                             f"{INT_LIMIT:.2e}); write a large value as a number such as 1e30", "number out of range")
+    if isinstance(value, float) and not math.isfinite(value):
+        raise _Refused(node, f"{excerpt(node.value)} is not a finite number", "number out of range")
+    return value
 
 
 def _short(tag):
@@ -144,7 +198,13 @@ def _end_of_text(mark, text):
 def load_marked(text: str, file: str = "<scene>") -> Marked:
     """Parse ``text`` as YAML (safe tags only); raise :class:`SceneError` with the line on error."""
     try:
+        _bounded(text, file)
         node = yaml.compose(text, Loader=SceneLoader)
+    except yaml.reader.ReaderError as exc:  # a control character, say
+        before = text[:exc.position]
+        line, col = before.count("\n") + 1, exc.position - (before.rfind("\n") + 1) + 1
+        raise SceneError([Problem(file, line, col, "", "", f"character U+{exc.character:04X} is not allowed in "
+                                                          f"YAML text (a control character)")]) from None
     except yaml.YAMLError as exc:
         problem_mark = getattr(exc, "problem_mark", None)
         context_mark = getattr(exc, "context_mark", None)
@@ -165,7 +225,7 @@ def load_marked(text: str, file: str = "<scene>") -> Marked:
         data = _construct(node, (), marks, problems, file)
     except _Refused as exc:
         mark = exc.node.start_mark
-        raise SceneError([Problem(file, mark.line + 1, mark.column + 1, "", "", f"unsupported YAML: {exc.message}")]) from None
+        raise SceneError([Problem(file, mark.line + 1, mark.column + 1, "", "", f"{exc.kind}: {exc.message}")]) from None
     except yaml.YAMLError as exc:  # e.g. a malformed !!binary value
         mark = getattr(exc, "problem_mark", None)
         line, col = (mark.line + 1, mark.column + 1) if mark else (0, 0)

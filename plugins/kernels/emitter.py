@@ -5,10 +5,27 @@ import zlib
 import numpy as np
 
 from fisxkit.build import material_mass
-from fisxkit.errors import ParamError
+from fisxkit.errors import ParamError, excerpt
+from fisxkit.scene.bounds import name_problem
 from fisxkit.selection import Selection
 
 TOL = 1e-9  # relative slack on shot times, so a shot due exactly at a frame's end is not missed
+MAX_SHOT = 1_000_000  # particles in one shot
+_SIZE_KEY = {"rectangle": "nx", "circle": "nozzle_radius", "tetrahedron": "layers"}
+
+
+def pattern_count(params, spacing) -> float:
+    """Particles in one shot of ``pattern`` (an upper bound, in floats; 0 for shape node)."""
+    shape = params["shape"]
+    if shape == "rectangle":
+        return float(params["nx"] or 4) * float(params["ny"] or 4)
+    if shape == "circle":
+        rows = params["nozzle_radius"] / spacing + 1
+        return (2 * rows + 1) * (2 * rows + 3)
+    if shape == "tetrahedron":
+        n = float(params["layers"] or 2)
+        return n * (n + 1) * (n + 2) / 6
+    return 0.0
 
 
 def pattern(params, spacing) -> np.ndarray:
@@ -48,8 +65,19 @@ class Emitter:
     def check(params, scene):
         material = params["material"]
         if material not in scene.materials:
-            raise ParamError("material", f"unknown material {material!r}; declared: {', '.join(scene.materials)}")
+            raise ParamError("material", f"unknown material {excerpt(material)}; declared: {', '.join(scene.materials)}")
+        if name_problem(params["name"]):
+            raise ParamError("name", name_problem(params["name"]))
         shape = params["shape"]
+        radius = scene.materials[material].get("radius")
+        if radius is None:
+            return  # the material's own problem is reported
+        spacing = params["spacing"] or 2 * radius
+        if shape != "node" and (shape != "circle" or params["nozzle_radius"] is not None):
+            count = pattern_count(params, spacing)
+            if count > MAX_SHOT:
+                raise ParamError(_SIZE_KEY[shape], f"one shot would hold about {count:.3g} particles; at most "
+                                                   f"{MAX_SHOT:,} are allowed")
         for key, owner in (("nx", "rectangle"), ("ny", "rectangle"), ("nozzle_radius", "circle"),
                            ("layers", "tetrahedron"), ("source", "node")):
             if params[key] is not None and shape != owner:
@@ -66,7 +94,7 @@ class Emitter:
                 raise ParamError("shape", "shape node needs source: the path of the emitting node")
             if params["source"] not in scene.nodes or params["source"] in scene.filled:
                 raise ParamError("source", f"expected a scene node (its particles at the start set the shot), got "
-                                           f"{params['source']!r}; scene nodes: {', '.join(n for n in scene.nodes if n not in scene.filled) or 'none'}")
+                                           f"{excerpt(params['source'])}; scene nodes: {', '.join(n for n in scene.nodes if n not in scene.filled) or 'none'}")
         if params["temperature"] is not None and "temperature" not in scene.fields:
             raise ParamError("temperature", "emitting at a temperature needs the thermal dynamic; declare it "
                                             "under dynamics")
@@ -76,14 +104,12 @@ class Emitter:
         for w in params["bursts"] or ():
             if (not isinstance(w, list) or len(w) != 2 or not all(isinstance(v, (int, float)) for v in w)
                     or isinstance(w[0], bool) or w[1] <= w[0]):
-                raise ParamError("bursts", f"expected [[from, to], ...] with to > from (s), got {w!r}")
+                raise ParamError("bursts", f"expected [[from, to], ...] with to > from (s), got {excerpt(w)}")
         speed = params["speed"]
         if params["rate"] is None and (speed.kind != "constant" or speed.args[0] <= 0):
             raise ParamError("speed", "a continuous stream (no rate) needs a constant speed > 0; give a rate "
                                       "(particles/s) for a varying speed")
         if shape != "node" and params["rate"] is not None:
-            mat = scene.materials[material]
-            spacing = params["spacing"] or 2 * mat["radius"]
             local = pattern(params, spacing)
             depth = float(np.ptp(local[:, 2])) if len(local) else 0.0  # the shot's extent along the axis
             gap = speed.bounds[0] * len(local) / params["rate"]
@@ -92,6 +118,19 @@ class Emitter:
                                          f"{speed.bounds[0]:g} m/s they leave {gap:.3g} m apart, less than the "
                                          f"{'shot depth plus ' if depth else ''}spacing {spacing + depth:.3g} m; "
                                          f"lower the rate or raise the speed")
+
+    @staticmethod
+    def most_particles(params, materials, duration):
+        """Upper bound on the particles emitted in the first ``duration`` seconds (None for
+        shape node: its shots copy a node, counted elsewhere)."""
+        if params["shape"] == "node":
+            return None
+        spacing = params["spacing"] or 2 * materials[params["material"]]["radius"]
+        count = pattern_count(params, spacing)
+        rate = params["rate"] or count * params["speed"].bounds[1] / spacing
+        end = duration if params["stop"] is None else min(duration, params["stop"])
+        total = (max(end - params["start"], 0.0) * rate / count + 1) * count
+        return min(total, params["max_particles"]) if params["max_particles"] else total
 
     def __init__(self, params, ctx):
         self.p = params

@@ -40,6 +40,31 @@ def _lattice(size, spacing, packing):
     return pos[inside], None
 
 
+def _lattice_count(size, spacing, packing) -> float:
+    """Upper bound on the sites ``_lattice`` makes, computed in floats (never overflows)."""
+    with np.errstate(over="ignore", invalid="ignore"):
+        size = np.asarray(size, dtype=np.float64)
+        if packing == "cubic":
+            return float(np.prod(np.maximum(np.floor(size / spacing + 1e-9), 1.0)))
+        a = spacing * np.sqrt(2.0)
+        return 4.0 * float(np.prod(np.maximum(np.ceil(size / a) + 1.0, 1.0)))
+
+
+def block_count(params, material) -> float:
+    """Upper bound on a block's particles (the box lattice), from its parameters."""
+    return _lattice_count(params["size"], _spacing(params, material), params["packing"])
+
+
+def bed_count(params, material) -> float:
+    spacing = _spacing(params, material)
+    sx, sy, depth = params["size"]
+    return _lattice_count((sx, sy, max(depth, spacing * 0.5)), spacing, params["packing"])
+
+
+def particles_count(params, material) -> float:
+    return float(len(params["points"])) if isinstance(params["points"], list) else 0.0
+
+
 def _jitter(pos, params, rng):
     if params["jitter"]:
         pos = pos + rng.uniform(-params["jitter"], params["jitter"], size=pos.shape)

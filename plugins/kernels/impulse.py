@@ -3,7 +3,7 @@ import math
 
 import numpy as np
 
-from fisxkit.errors import ParamError
+from fisxkit.errors import ParamError, excerpt
 from fisxkit.selection import Selection, check as check_selection
 from fisxkit.signal import Signal
 
@@ -34,10 +34,10 @@ class Impulse:
         scalars = sorted(scene.fields - {"id", "fixed", "material", "node", "inv_mass", "position", "velocity", "force"})
         if d not in ("mass", "equal") and d not in scalars:
             raise ParamError("distribute", f"expected mass, equal or a scalar particle field ({', '.join(scalars)}), "
-                                           f"got {d!r}")
+                                           f"got {excerpt(d)}")
         ids = params["frame_ids"]
         if ids is not None and (len(ids) != 3 or not all(isinstance(i, int) and not isinstance(i, bool) for i in ids)):
-            raise ParamError("frame_ids", f"expected the ids of three particles, got {ids!r}")
+            raise ParamError("frame_ids", f"expected the ids of three particles, got {excerpt(ids)}")
         if params["frame"] == "world" and ids is not None:
             raise ParamError("frame_ids", "frame_ids applies to frame: body")
 

@@ -33,6 +33,41 @@ def _count(length, spacing):
     return max(int(round(length / spacing)), 1) + 1
 
 
+def _bound(length, spacing) -> float:
+    """``_count`` in floats: never overflows, for estimates."""
+    with np.errstate(over="ignore", invalid="ignore"):
+        return max(float(np.round(np.float64(length) / spacing)), 1.0) + 1.0
+
+
+def sheet_count(params, material) -> float:
+    """Terrain, blanket: vertices of one grid over size x, y (an upper bound, in floats)."""
+    spacing = _spacing(params, material)
+    return _bound(params["size"][0], spacing) * _bound(params["size"][1], spacing)
+
+
+def box_count(params, material) -> float:
+    """Box, tray: vertices of the six sides (an upper bound)."""
+    spacing = _spacing(params, material)
+    x, y, z = (_bound(v, spacing) for v in params["size"])
+    return 2 * (x * y + x * z + y * z)
+
+
+def funnel_count(params, material) -> float:
+    spacing = _spacing(params, material)
+    r = max(params["bottom_radius"], params["top_radius"])
+    return max(2 * math.pi * r / spacing + 1, 6.0) * _bound(math.hypot(params["height"], r), spacing)
+
+
+def chain_count(params, material) -> float:
+    return params["links"] + 1.0
+
+
+def winged_count(params, material) -> float:
+    """Body rings of 8, two wings and a fin, each at most span x span vertices."""
+    spacing, L = _spacing(params, material), params["length"]
+    return 8 * max(_bound(L, spacing), 4.0) + 3 * max(_bound(0.55 * L, spacing), 2.0) ** 2
+
+
 def _spacing(params, material):
     return params["spacing"] or 2.0 * material["radius"]
 
@@ -171,18 +206,26 @@ def terrain(params, material, rng):
 
 
 def _image_heights(path, u, v):
+    from fisxkit.files import IMAGE_PIXELS, InputError, load_npy, png_size
     try:
         if str(path).endswith(".npy"):
-            img = np.load(path)
+            img = load_npy(path, "height image", limit=8 * IMAGE_PIXELS)
         else:
+            png_size(path, "height image")
             import matplotlib.image
-            img = matplotlib.image.imread(path)
+            img = matplotlib.image.imread(path, format="png")
+    except InputError as exc:
+        raise ParamError("image", str(exc)) from None
     except ImportError:
         raise ParamError("image", "reading a PNG height image needs matplotlib (pip install matplotlib); "
                                   "or give the heights as a .npy array") from None
-    except (OSError, ValueError) as exc:
-        raise ParamError("image", f"cannot read the height image {path}: {exc}") from None
+    except Exception as exc:  # the PNG decoder raises many kinds for a damaged file
+        raise ParamError("image", f"cannot read the height image {path}: {str(exc)[:200]}") from None
+    if img.dtype.kind not in "biuf":
+        raise ParamError("image", f"the height image {path} holds {img.dtype} values, not numbers")
     img = np.asarray(img, dtype=np.float64)
+    if not np.all(np.isfinite(img)):
+        raise ParamError("image", f"the height image {path} holds non-finite heights (NaN or infinite)")
     if img.ndim == 3:
         img = img[..., :3].mean(axis=2)
     if img.ndim != 2 or min(img.shape) < 2:
@@ -230,13 +273,19 @@ def chain(params, material, rng):
 def mesh(params, material, rng):
     """A mesh file read with trimesh (OBJ, STL, PLY, OFF, GLB): vertices become particles,
     triangles faces and (``cylinders: true``) edges cylinders; ``scale`` sizes it."""
+    from fisxkit.files import MESH_BYTES, InputError, regular_file
     try:
+        regular_file(params["file"], "mesh file", MESH_BYTES)
         import trimesh
         loaded = trimesh.load(params["file"], force="mesh", process=True)
+    except InputError as exc:
+        raise ParamError("file", str(exc)) from None
     except Exception as exc:  # trimesh raises many kinds for unreadable files
-        raise ParamError("file", f"cannot read the mesh {params['file']}: {exc}") from None
+        raise ParamError("file", f"cannot read the mesh {params['file']}: {str(exc)[:200]}") from None
     if len(loaded.faces) == 0:
         raise ParamError("file", f"the mesh {params['file']} has no triangles")
+    if not np.all(np.isfinite(loaded.vertices)):
+        raise ParamError("file", f"the mesh {params['file']} has non-finite vertex coordinates")
     pts = np.asarray(loaded.vertices, dtype=np.float64) * params["scale"]
     out = {"positions": pts, "faces": np.asarray(loaded.faces, np.int64)}
     if params["cylinders"]:

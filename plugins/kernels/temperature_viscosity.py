@@ -1,8 +1,8 @@
 """Map each particle's temperature to its viscosity strength, every step."""
 import numpy as np
 
-from fisxkit.errors import ParamError
-from fisxkit.selection import Selection
+from fisxkit.errors import ParamError, excerpt
+from fisxkit.selection import Selection, check as check_selection
 
 
 class TemperatureViscosity:
@@ -27,11 +27,8 @@ class TemperatureViscosity:
         else:
             for key in ("reference_viscosity", "reference_temperature"):
                 if params[key] is None:
-                    raise ParamError("curve", f"curve {curve!r} needs {key}")
-        unknown = [m for m in params["materials"] or () if m not in scene.materials]
-        if unknown:
-            raise ParamError("materials", f"unknown material{'s' * (len(unknown) > 1)} "
-                                          f"{', '.join(map(str, unknown))}; declared: {', '.join(scene.materials)}")
+                    raise ParamError("curve", f"curve {excerpt(curve)} needs {key}")
+        check_selection({"materials": params["materials"]}, scene)
 
     def __init__(self, params, ctx):
         self.params = params
