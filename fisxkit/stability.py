@@ -8,7 +8,6 @@ taken and the energy drift slope (relative energy change per second, a linear fi
 """
 from __future__ import annotations
 
-import math
 import time
 import traceback
 
