@@ -21,8 +21,9 @@ def _cmd_run(args):
     sim = load_scene(args.scene)
     frames = args.frames if args.frames is not None else sim.config.time["frames"]
     runner = Runner(sim, args.out)
-    runner.prepare(resume=args.resume)
+    runner.prepare(resume=args.resume, overwrite=args.overwrite)
     if sim.state.frame >= frames:
+        runner.release()
         print(f"{args.scene}: already at frame {sim.state.frame} of {frames}; nothing to do")
         return 0
     runner.progress = Progress(frames, sim.state.frame)
@@ -185,13 +186,16 @@ def _cmd_state(args):
 
 
 def parser():
+    from .render.cli import add_arguments as render_arguments, at_least
     p = argparse.ArgumentParser(prog="fisxkit", description="Lagrangian particle physics with shadow particles.")
     sub = p.add_subparsers(dest="command", required=True)
     r = sub.add_parser("run", help="run a scene, writing frames, diagnostics and checkpoints")
     r.add_argument("scene")
     r.add_argument("--out", help="output folder (default out/<scene name>)")
-    r.add_argument("--frames", type=int, help="run to this frame count instead of the scene's")
+    r.add_argument("--frames", type=at_least(1), help="run to this frame count instead of the scene's")
     r.add_argument("--resume", action="store_true", help="continue from the output folder's checkpoint")
+    r.add_argument("--overwrite", action="store_true", help="replace what the output folder holds even if it "
+                   "is the run of another scene (or no fisxkit run)")
     r.set_defaults(fn=_cmd_run)
     v = sub.add_parser("validate", help="check a scene and report every problem; runs nothing")
     v.add_argument("scene")
@@ -208,20 +212,19 @@ def parser():
     rp.add_argument("--quick", action="store_true", help="stability: the quick subset")
     rp.add_argument("--out", help="accuracy: report folder (default out/<scene>-accuracy); "
                                   "stability: the Markdown file (default out/stability.md)")
-    rp.add_argument("--rungs", type=int, default=4, help="settings per integrator and step controller")
-    rp.add_argument("--repeats", type=int, default=2, help="timed runs per setting; the fastest counts")
-    rp.add_argument("--frames", type=int, help="frames to run (default the scene's)")
+    rp.add_argument("--rungs", type=at_least(1), default=4, help="settings per integrator and step controller")
+    rp.add_argument("--repeats", type=at_least(1), default=2, help="timed runs per setting; the fastest counts")
+    rp.add_argument("--frames", type=at_least(1), help="frames to run (default the scene's)")
     rp.set_defaults(fn=_cmd_report)
     b = sub.add_parser("bench", help="throughput of the fluid-box workloads in particle-steps per second")
-    b.add_argument("--n", type=int, nargs="+", default=[50], help="particles per box edge (N = n^3)")
-    b.add_argument("--steps", type=int, default=200)
-    b.add_argument("--threads", type=int, default=0, help="0: all cores")
-    b.add_argument("--repeat", type=int, default=2, help="timed passes; the best is reported")
+    b.add_argument("--n", type=at_least(2), nargs="+", default=[50], help="particles per box edge (N = n^3)")
+    b.add_argument("--steps", type=at_least(1), default=200)
+    b.add_argument("--threads", type=at_least(0), default=0, help="0: all cores")
+    b.add_argument("--repeat", type=at_least(1), default=2, help="timed passes; the best is reported")
     b.add_argument("--workload", nargs="+", default=["fluid-box"], choices=["fluid-box", "fluid", "fluid-thermal", "fluid-container"],
                    help="fluid-box: the yardstick; fluid: repulsion + attraction + viscosity (two phases); "
                         "fluid-thermal: fluid plus thermal; fluid-container: fluid in a box of about 2,000 faces")
     b.set_defaults(fn=_cmd_bench)
-    from .render.cli import add_arguments as render_arguments
     rd = sub.add_parser("render", help="draw a run's frames off-screen to PNG (spheres or fluid surface), "
                                        "and a movie")
     render_arguments(rd)
@@ -258,7 +261,9 @@ def parser():
 
 
 def main(argv=None) -> int:
+    from .interrupts import install
     args = parser().parse_args(argv)
+    install()
     try:
         return args.fn(args)
     except SceneError as exc:
@@ -277,6 +282,6 @@ def main(argv=None) -> int:
     except (OSError, ValueError) as exc:  # e.g. a missing checkpoint, an output folder that cannot be written
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
-        print("interrupted", file=sys.stderr)
-        return 130
+    except KeyboardInterrupt as exc:
+        print(str(exc) or "interrupted", file=sys.stderr)
+        return getattr(exc, "exit_code", 130)

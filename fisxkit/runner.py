@@ -27,6 +27,7 @@ import numpy as np
 
 from .errors import SimulationFailure
 from .output.checkpoint import restore, write_checkpoint
+from .output.folder import claim
 from .output.vtp import atomic_write_text, write_pvd, write_vtp
 from .timing import table as timing_table
 
@@ -52,6 +53,7 @@ class Runner:
         self.start_frame = 0
         self.start_step = 0
         self.render = None  # the scene's render section at work (fisxkit/render), if it has one
+        self.claim = None  # the output folder's lock, from prepare() to the end of run()
 
     # -- diagnostics ---------------------------------------------------------------
     def columns(self):
@@ -98,13 +100,26 @@ class Runner:
                 self.render.frame(s.frame, self.out / name)
 
     # -- run -------------------------------------------------------------------------
-    def prepare(self, resume=False):
+    def prepare(self, resume=False, overwrite=False):
+        """Claim the output folder (fisxkit/output/folder.py: a lock, and a fresh run replaces
+        only a run of the same scene unless ``overwrite``), then restore its checkpoint
+        (``resume``) or write frame 0."""
+        self.claim = claim(self.out, self.sim.config, resume, overwrite)
+        try:
+            self._prepare(resume)
+        except BaseException:
+            self.release()
+            raise
+
+    def _prepare(self, resume):
         ckpt = self.out / "checkpoint.npz"
         if resume and not ckpt.exists():
             raise FileNotFoundError(f"--resume: no checkpoint at {ckpt}")
         if self.sim.config.render:
             from .render import Live  # probes GL first: no GL, no run
             self.render = Live(self.out, self.sim.config.render, self.sim.config.time["frames"], resume)
+        if not resume:
+            self.record("starting", "", 0.0, 0)  # the folder names its scene before anything else is written
         (self.out / "frames").mkdir(parents=True, exist_ok=True)
         if resume:
             meta = restore(self.sim, ckpt)
@@ -120,6 +135,13 @@ class Runner:
             write_checkpoint(self.out / "checkpoint.npz", self.sim)
         self.start_frame = self.sim.state.frame
         self.start_step = self.sim.state.step
+        self.record("running", "", 0.0, 0)
+
+    def release(self):
+        """Give up the output folder's lock (run() does at its end)."""
+        if self.claim is not None:
+            self.claim.release()
+            self.claim = None
 
     def _reload_history(self, frame):
         path = self.out / "diagnostics.csv"
@@ -141,7 +163,7 @@ class Runner:
         try:
             while sim.state.frame < frames:
                 t0 = time.perf_counter()
-                sim.advance_frame()
+                sim.advance_frame(self.progress.step if self.progress else None)
                 t1 = time.perf_counter()
                 self.rows.append(self.row(t1 - t0))
                 self.write_frame()
@@ -156,9 +178,13 @@ class Runner:
             write_checkpoint(self.out / "failure.npz", sim, {"failure": message})
             write_vtp(self.out / "failure.vtp", sim.state, **self._cells())
             raise
-        except KeyboardInterrupt:
-            status, message = "interrupted", "interrupted by the user; resume with --resume"
+        except KeyboardInterrupt as exc:
+            status, message = "interrupted", f"{str(exc) or 'interrupted by the user'}; resume with --resume"
             raise
+        except MemoryError:
+            status, message = "failed", (f"out of memory at step {sim.state.step} with {sim.state.n} particles; "
+                                         f"the last checkpoint resumes")
+            raise SimulationFailure(message) from None
         except Exception as exc:
             status, message = "failed", f"{type(exc).__name__}: {exc}"
             raise
@@ -166,6 +192,7 @@ class Runner:
             if self.progress:
                 self.progress.close()
             self.record(status, message, time.perf_counter() - t_start, sim.state.step - steps0)
+            self.release()
         return self.summary() + (f"\n{self.render.finish()}" if self.render else "")
 
     def record(self, status, message, wall, steps):

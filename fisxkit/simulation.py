@@ -32,6 +32,7 @@ from .build import build
 from .errors import SimulationFailure
 from .registry import load, registry as default_registry
 from .scene import schema
+from .scene.bounds import MAX_STEPS_PER_FRAME
 from .stepping import make_step_controller
 
 POINTS = ("start-of-step", "after-forces", "before-drift", "end-of-step", "end-of-frame")
@@ -209,8 +210,10 @@ class Simulation:
         self.steps_in_frame += 1
         return dt
 
-    def advance_frame(self):
-        """Steps until the current frame's end time, which is hit exactly."""
+    def advance_frame(self, during=None):
+        """Steps until the current frame's end time, which is hit exactly; ``during(sim)`` is
+        called after every step (progress within a long frame). A frame of more than
+        ``MAX_STEPS_PER_FRAME`` steps stops the run."""
         t0 = _time.perf_counter()
         s = self.state
         end = (s.frame + 1) * self.config.time["frame_time"]
@@ -221,6 +224,13 @@ class Simulation:
             dt = self.step(remaining)
             if dt >= remaining or end - s.time <= 1e-12 * end:
                 break
+            if during is not None:
+                during(self)
+            if self.steps_in_frame >= MAX_STEPS_PER_FRAME:
+                raise SimulationFailure(self._message(
+                    f"{self.steps_in_frame:,} steps did not finish the frame (the last of {dt:.3g} s, "
+                    f"{remaining - dt:.3g} s still to go)", None,
+                    "The step controller is stuck on tiny steps: raise integrator.dt_min or look for a stiff contact."))
         s.time = end
         s.frame += 1
         self.synchronize()
@@ -358,7 +368,7 @@ class Simulation:
                     f"(limit integrator.max_move = {self.max_move:g})")
         raise SimulationFailure(self._message(what, idx))
 
-    def _message(self, what, idx):
+    def _message(self, what, idx, advice="Reduce integrator.dt or use a smaller step controller scale."):
         s = self.state
         text = f"step {s.step} (t = {s.time:.6g} s, frame {s.frame}): {what}"
         if idx is not None and len(idx):
@@ -368,7 +378,7 @@ class Simulation:
                 text += f" and {len(idx) - 5} more"
             dyn = self.blame(idx[:5])
             text += f"; dynamic {dyn}" if dyn else "; no force acts on them: their velocity alone is too large"
-        return text + ". Reduce integrator.dt or use a smaller step controller scale."
+        return f"{text}. {advice}"
 
     def blame(self, idx) -> str:
         """The dynamic whose force on particles ``idx`` is non-finite or largest."""

@@ -19,7 +19,7 @@ def _frames(text):
     return a, b
 
 
-def _at_least(low):
+def at_least(low):
     """An argparse type: an integer >= ``low``."""
     def parse(text):
         try:
@@ -40,7 +40,7 @@ def add_arguments(p):
     p.add_argument("--range", type=float, nargs=2, metavar=("LOW", "HIGH"), help="colour range (default: over "
                    "every rendered frame)")
     p.add_argument("--colormap", choices=list(COLORMAPS), default=d["colormap"])
-    p.add_argument("--every", type=_at_least(1), default=d["every"], help="render frames whose number is a "
+    p.add_argument("--every", type=at_least(1), default=d["every"], help="render frames whose number is a "
                    "multiple of this")
     p.add_argument("--frames", type=_frames, metavar="A:B", help="only frames numbered A to B (both included)")
     p.add_argument("--surface", action="store_true", help="draw the fluid as its extracted surface and write "
@@ -52,10 +52,10 @@ def add_arguments(p):
     p.add_argument("--zoom", type=float, default=d["camera"]["zoom"], help="above 1: closer than the framing")
     p.add_argument("--orbit", type=float, default=d["camera"]["orbit"], metavar="DEG",
                    help="turn the camera this far about the vertical over the frames")
-    p.add_argument("--size", type=_at_least(16), nargs=2, metavar=("W", "H"), default=d["size"])
+    p.add_argument("--size", type=at_least(16), nargs=2, metavar=("W", "H"), default=d["size"])
     p.add_argument("--background", type=float, nargs=3, metavar=("R", "G", "B"), default=d["background"])
     p.add_argument("--movie", help="also write this movie (.mp4 or .gif)")
-    p.add_argument("--fps", type=_at_least(1), default=d["fps"])
+    p.add_argument("--fps", type=at_least(1), default=d["fps"])
 
 
 def options(args) -> dict:
