@@ -194,16 +194,26 @@ def build(config, registry):
         raise SceneError(problems)
     offset = sum(len(c["position"]) for c in chunks)
     fields = tuple({f.name: f for d in reversed(dynamics) for f in d.spec.fields}.values())
-    state = State(offset, fields)
+    tables = {name: {col: np.concatenate([p[col] for p in parts]) for col in parts[0]}
+              for name, parts in topology.items()}  # particle columns: ids (= the first rows)
+    state = State(offset, fields, tables)
     for key in chunks[0] if chunks else ():
         state.arrays[key][:] = np.concatenate([c[key] for c in chunks])
     state.arrays["id"][:] = np.arange(offset)
     state.inv_mass[:] = np.where(state.fixed, 0.0, 1.0 / state.mass)
     state.velocity[state.fixed] = 0.0
-    tables = {name: {col: np.concatenate([p[col] for p in parts]) for col in parts[0]}
-              for name, parts in topology.items()}
     defaults = field_defaults(config, registry)
     per_material = {m: {name: config.materials[m].get(name) if config.materials[m].get(name) is not None else value
                         for name, value in defaults.items()} for m in materials}
-    model = Model(config, dynamics, tables, [n.path for n in config.nodes], materials, fields, per_material)
+    model = Model(config, tuple(dynamics), tuple(node_paths(config, registry)), tuple(materials), fields, per_material)
     return model, state
+
+
+def node_paths(config, registry) -> list:
+    """The scene's node paths, then those of the nodes controllers fill (an emitter's /NAME)."""
+    paths = [n.path for n in config.nodes]
+    for name, params in config.controllers:
+        spec = registry.get("controller", name)
+        if spec.makes_node and "/" + params[spec.makes_node] not in paths:
+            paths.append("/" + params[spec.makes_node])
+    return paths

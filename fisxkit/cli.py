@@ -72,7 +72,7 @@ def _describe_param(p, required) -> str:
 def _cmd_kernel(args):
     from .simulation import load_scene
     sim = load_scene(args.scene)
-    print(f"# {sim.backend.kernels.SOURCE_PATH}")
+    print(f"# {sim.backend.kernel_path}")
     print(sim.kernel_source())
     return 0
 

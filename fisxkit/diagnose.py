@@ -5,20 +5,19 @@ from dataclasses import replace
 
 import numpy as np
 
-from .backends.single_scope import SingleScope
-
 
 def forces_by_dynamic(sim) -> dict:
     """Force on every particle from each declared dynamic alone (with the scene's faces and
-    cylinders for those that act through shadows), for the current state."""
+    cylinders for those that act through shadows), for the current state, each evaluated by
+    a backend of the run's kind in this process (``backend.alone``)."""
     out = {}
     shadows = [d for d in sim.model.dynamics if d.spec.form == "shadow"]
     for dyn in sim.model.dynamics:
         if dyn.spec.form == "shadow" or not any(o.name == "force" for o in dyn.spec.all_outputs()):
             continue
         # a dynamic that acts through shadows is evaluated with the geometry it acts through
-        model = replace(sim.model, dynamics=[dyn] + (shadows if dyn.spec.shadows else []))
+        model = replace(sim.model, dynamics=(dyn, *(shadows if dyn.spec.shadows else ())))
         state = sim.state.copy()
-        SingleScope(model, state, {"threads": sim.backend.threads}).forces(state)
+        sim.backend.alone(model, state).forces(state)
         out[dyn.spec.name] = np.array(state.force)
     return out

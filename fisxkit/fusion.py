@@ -115,7 +115,7 @@ def plan(model, state) -> Plan:
     for index, bound in enumerate(model.dynamics):
         spec, module = bound.spec, bound.module
         known = set(bound.constants)
-        table = model.tables.get(spec.table, {}) if spec.form == "bond" else {}
+        table = state.tables.get(spec.table, {}) if spec.form == "bond" else {}
         params[index] = _flatten_constants(spec, bound.constants)
         if spec.form == "shadow":
             kind = "cylinder_pairs" if spec.name == "cylinder-cylinder" else spec.table

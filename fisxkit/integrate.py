@@ -63,6 +63,16 @@ def kick(vel, force, inv_mass, h):
 
 
 @njit(parallel=True, cache=True)
+def kick_rows(vel, force, inv_mass, h, rows):
+    """``kick`` on the given rows only."""
+    for r in prange(rows.shape[0]):
+        i = rows[r]
+        w = inv_mass[i] * h
+        for k in range(3):
+            vel[i, k] += w * force[i, k]
+
+
+@njit(parallel=True, cache=True)
 def drift(pos, vel, inv_mass, dt):
     """x += dt v for free particles."""
     for i in prange(pos.shape[0]):

@@ -21,7 +21,7 @@ def harmonic_pair(sim):
     along their separation: the relative coordinate is a harmonic oscillator of angular frequency
     sqrt(k / mu) about the rest length, the centre of mass moves ballistically."""
     config, s = sim.config, sim.state
-    binders = sim.model.tables.get("binders")
+    binders = s.local_tables().get("binders")
     others = sorted(set(config.dynamics) - {"binders", "gravity"})
     if s.n != 2 or binders is None or len(binders["a"]) != 1:
         _fail(config, f"harmonic-pair needs exactly two particles and one binder; the scene has {s.n} particles "

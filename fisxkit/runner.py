@@ -81,7 +81,7 @@ class Runner:
     # -- frames ----------------------------------------------------------------------
     def _cells(self) -> dict:
         """Binders, cylinders and faces as index arrays for the .vtp writer."""
-        tables = self.sim.model.tables
+        tables = self.sim.state.local_tables()
         out = {}
         for name, key, cols in (("binders", "binders", "ab"), ("cylinders", "cylinders", "ab"), ("faces", "faces", "abc")):
             if name in tables:

@@ -27,14 +27,15 @@ def check(params, scene):
 
 
 class Selection:
-    """The selected particles' indices, recomputed only when the particle count changes."""
+    """The selected particles' rows, recomputed only when the state's rows change (its
+    generation)."""
 
     def __init__(self, params):
         self.nodes, self.materials, self.ids = params.get("nodes"), params.get("materials"), params.get("ids")
         self._key, self._idx = None, None
 
     def __call__(self, ctx):
-        key = (ctx.state.n, ctx.ledger["emitted"], ctx.ledger["removed"])
+        key = ctx.state.generation
         if key != self._key:
             self._idx = ctx.select(self.nodes, self.materials, self.ids)
             self._key = key

@@ -33,10 +33,10 @@ from .errors import SimulationFailure
 from .registry import load, registry as default_registry
 from .scene import schema
 from .scene.bounds import MAX_STEPS_PER_FRAME
+from .state import PARTICLE_COLUMNS
 from .stepping import make_step_controller
 
 POINTS = ("start-of-step", "after-forces", "before-drift", "end-of-step", "end-of-frame")
-PARTICLE_COLUMNS = ("a", "b", "c")  # columns of the topology tables that hold particle indices
 # Forest-Ruth (Yoshida) fourth-order composition: velocity Verlet steps of w1, w0, w1 times dt
 _CBRT2 = 2.0 ** (1.0 / 3.0)
 FOREST_RUTH = (1.0 / (2.0 - _CBRT2), -_CBRT2 / (2.0 - _CBRT2), 1.0 / (2.0 - _CBRT2))
@@ -86,11 +86,8 @@ class Context:
         return np.random.default_rng([self._sim.config.scene["seed"], *key])
 
     def node_index(self, path: str) -> int:
-        """Index of a node in ``node_paths``, added (for particles a controller makes) if new."""
-        paths = self._sim.model.node_paths
-        if path not in paths:
-            paths.append(path)
-        return paths.index(path)
+        """Index of a node in ``node_paths`` (which lists the nodes controllers fill too)."""
+        return self._sim.model.node_paths.index(path)
 
     def select(self, nodes=None, materials=None, ids=None) -> np.ndarray:
         """Indices of the particles in any of ``nodes`` (paths; children included), of any of
@@ -133,8 +130,8 @@ class Simulation:
         bspec = self.registry.get("backend", config.backend["type"])
         self.backend = load(bspec.kernel, bspec)(self.model, self.state, config.backend)
         self.stepper = make_step_controller(config.integrator, config.time["frame_time"], self.model)
-        if hasattr(self.stepper, "proximity"):
-            self.stepper.proximity = getattr(self.backend, "near", None)
+        if hasattr(self.stepper, "proximity"):  # the cfl controller's contact limit
+            self.stepper.proximity = self.backend.near
         self.timings = self.backend.timings  # one table for the whole step
         self.ctx = Context(self)
         self.controllers = {p: [] for p in POINTS}
@@ -145,8 +142,8 @@ class Simulation:
             self.controller_list.append(ctl)
             for point in spec.at:
                 self.controllers[point].append(ctl)
-        self._bound = None  # particles the topology tables use (never removed)
-        self._unkicked = None  # velocity Verlet: first particle added since the last force pass
+        self._bound = None  # (generation, mask of the particles the topology tables use: never removed)
+        self._unkicked = None  # velocity Verlet: the first id added since the last force pass
         self.max_move = config.integrator["max_move"]
         self.verlet = config.integrator["method"] in ("velocity-verlet", "forest-ruth")
         self.substeps = FOREST_RUTH if config.integrator["method"] == "forest-ruth" else (1.0,)
@@ -241,36 +238,37 @@ class Simulation:
         """Velocity Verlet: the second half kick of the last step, with the forces just computed
         (not for particles added since: their velocity is already at the current time)."""
         if self._open:
-            s, m = self.state, self._unkicked
-            integrate.kick(s.velocity[:m], s.force[:m], s.inv_mass[:m], 0.5 * self._open)
+            s = self.state
+            if self._unkicked is None:
+                integrate.kick(s.velocity, s.force, s.inv_mass, 0.5 * self._open)
+            else:  # particles added since the last force pass have their velocity at the current time
+                integrate.kick_rows(s.velocity, s.force, s.inv_mass, 0.5 * self._open, np.nonzero(s.id < self._unkicked)[0])
             self._open = 0.0
         self._unkicked = None
 
     # -- a changing particle count --------------------------------------------------
-    def _particle_columns(self):
-        """Every column of the topology tables that holds particle indices."""
-        return [table[col] for table in self.model.tables.values() for col in PARTICLE_COLUMNS if col in table]
-
     def bound_mask(self) -> np.ndarray:
-        if self._bound is None or len(self._bound) != self.state.n:
-            bound = np.zeros(self.state.n, bool)
-            for column in self._particle_columns():
-                bound[column] = True
-            self._bound = bound
-        return self._bound
+        """Mask of the particles a binder, face or cylinder uses (cached per generation)."""
+        s = self.state
+        if self._bound is None or self._bound[0] != s.generation:
+            bound = np.zeros(s.n, bool)
+            for table in s.local_tables().values():
+                for col in PARTICLE_COLUMNS:
+                    if col in table:
+                        rows = table[col]
+                        bound[rows[rows >= 0]] = True
+            self._bound = (s.generation, bound)
+        return self._bound[1]
 
-    def particles_changed(self, remap):
-        """Particles were removed or replaced (``remap``: old index -> new, -1 if gone): every
-        structure indexed by particle follows."""
-        self._bound = None
-        self.backend.resize(self.state, remap)
+    def particles_changed(self):
+        """The state's rows changed (particles added, removed, restored): the backend follows."""
+        self.backend.particles_changed(self.state)
 
     def add_particles(self, values: dict) -> np.ndarray:
         s = self.state
         k = len(values["position"])
         if k == 0:
             return np.zeros(0, np.int64)
-        start = s.n
         material = np.broadcast_to(values["material"], (k,))
         full = {name: np.broadcast_to(v, (k,) + s.arrays[name].shape[1:]) for name, v in values.items()}
         per = self.model.material_fields  # every material has the same settable fields
@@ -279,10 +277,10 @@ class Simulation:
                 full[name] = np.array([per[self.model.material_names[m]][name] for m in material])
         full["fixed"] = np.zeros(k, bool)
         full["inv_mass"] = 1.0 / full["mass"]
-        idx = s.append(full)
-        self.backend.resize(s)
         if self._open and self._unkicked is None:
-            self._unkicked = start
+            self._unkicked = s.next_id
+        idx = s.append(full)
+        self.particles_changed()
         self.ctx.ledger["emitted"] += k
         self.ctx.ledger["emitted_mass"] += float(np.sum(s.mass[idx]))
         return idx
@@ -295,12 +293,8 @@ class Simulation:
         if (drop & ~self.ctx.removable()).any():
             raise ValueError("only free particles that no binder, face or cylinder uses can be removed")
         count, mass = int(drop.sum()), float(np.sum(s.mass[drop]))
-        if self._unkicked is not None:
-            self._unkicked = int((~drop[:self._unkicked]).sum())
-        remap = s.remove(drop)
-        for column in self._particle_columns():
-            column[...] = remap[column]
-        self.particles_changed(remap)
+        s.remove(drop)
+        self.particles_changed()
         self.ctx.ledger["removed"] += count
         self.ctx.ledger["removed_mass"] += mass
         return count
@@ -341,7 +335,7 @@ class Simulation:
         for d in self.model.dynamics:
             fn = getattr(d.module, "potential_energy", None)
             if fn is not None:
-                out[d.spec.name] = fn(self.state, d.constants, self.model.tables)
+                out[d.spec.name] = fn(self.state, d.constants, self.state.local_tables())
         return out
 
     def save(self, path):

@@ -1,9 +1,13 @@
 """Per-step state (structure of arrays) and the static model it belongs to.
 
-``State`` holds only what changes during a run: one array per particle field, in a stable
-index space (index ``i`` is particle ``id[i]`` for the whole run on ``single-scope``), plus
-time and counters. ``Model`` holds what is frozen when the scene loads: the declared dynamics
-with their kernel constants, topology tables, node and material names.
+``State`` holds what changes during a run: one array per particle field, the topology tables
+(binders, faces, cylinders) whose index columns name particles by **id**, time and counters.
+Rows are this process's particles in some order (on one process: increasing id, stable
+between additions and removals); ``rows(ids)`` maps ids to rows and ``local_tables()`` gives
+the tables with their index columns as rows, both cached per ``generation``, which every
+addition, removal, migration or re-sort bumps (selections and backends key on it).
+``Model`` holds what is frozen when the scene loads: the declared dynamics with their kernel
+constants, node and material names.
 """
 from __future__ import annotations
 
@@ -22,6 +26,7 @@ CORE_FIELDS = (
     FieldSpec("radius", (), 1.0, "m"),
 )
 INDEX_FIELDS = {"id": np.int64, "fixed": np.bool_, "material": np.int32, "node": np.int32}
+PARTICLE_COLUMNS = ("a", "b", "c")  # topology columns that name particles (by id in State.tables)
 
 
 class State:
@@ -32,8 +37,12 @@ class State:
     a run whose count changes does not reallocate every step. ``next_id`` is the id the next
     added particle gets (ids are never reused)."""
 
-    def __init__(self, n: int, extra_fields=()):
+    def __init__(self, n: int, extra_fields=(), tables=None):
         self.specs = {f.name: f for f in CORE_FIELDS + tuple(extra_fields)}
+        self.tables = tables or {}  # table -> {column: array}; PARTICLE_COLUMNS hold ids
+        self.generation = 0
+        self._lookup = None  # (generation, sorted ids, their rows)
+        self._local = None  # (generation, tables with rows for ids)
         self._store: dict[str, np.ndarray] = {}
         for f in self.specs.values():
             self._store[f.name] = np.full((n,) + tuple(f.shape), f.default, dtype=np.float64)
@@ -59,9 +68,35 @@ class State:
         except KeyError:
             raise AttributeError(name) from None
 
+    def changed(self):
+        """The rows changed (added, removed, moved or re-sorted): caches keyed on rows expire."""
+        self.generation += 1
+
+    def rows(self, ids) -> np.ndarray:
+        """Rows of the particles ``ids`` (-1 for an id this state does not hold)."""
+        if self._lookup is None or self._lookup[0] != self.generation:
+            ids_now = self.arrays["id"]
+            order = np.argsort(ids_now, kind="stable")
+            self._lookup = (self.generation, ids_now[order], order)
+        _, sorted_ids, order = self._lookup
+        ids = np.asarray(ids, dtype=np.int64)
+        at = np.minimum(np.searchsorted(sorted_ids, ids), max(len(sorted_ids) - 1, 0))
+        found = (sorted_ids[at] == ids) if len(sorted_ids) else np.zeros(ids.shape, bool)
+        return np.where(found, order[at] if len(order) else -1, -1)
+
+    def local_tables(self) -> dict:
+        """The topology tables with their particle columns as rows of this state (-1 where a
+        particle is not held here); the other columns are the tables' own arrays."""
+        if self._local is None or self._local[0] != self.generation:
+            local = {name: {c: self.rows(v) if c in PARTICLE_COLUMNS else v for c, v in cols.items()}
+                     for name, cols in self.tables.items()}
+            self._local = (self.generation, local)
+        return self._local[1]
+
     def resize(self, n: int):
         """Make the arrays ``n`` long, keeping the first min(n, old n) rows; new rows hold
         stale values until the caller sets them."""
+        self.changed()
         if n > self.capacity:
             room = max(n, 2 * self.capacity, 64)
             for k, a in self._store.items():
@@ -101,6 +136,8 @@ class State:
         other.specs = dict(self.specs)
         other._store = {k: v.copy() for k, v in self.arrays.items()}
         other.arrays = dict(other._store)
+        other.tables = {t: {c: v.copy() for c, v in cols.items()} for t, cols in self.tables.items()}
+        other.generation, other._lookup, other._local = 0, None, None
         other.time, other.step, other.frame, other.next_id = self.time, self.step, self.frame, self.next_id
         return other
 
@@ -115,15 +152,15 @@ class BoundDynamic:
     constants: dict  # name -> float or tuple, as the kernel functions read them
 
 
-@dataclass
+@dataclass(frozen=True)
 class Model:
-    """Static structure of one simulation, frozen at load."""
+    """Static structure of one simulation, frozen at load: the declared dynamics, the node
+    paths (with the nodes controllers fill, such as an emitter's ``/NAME``), the materials."""
 
     config: object
-    dynamics: list
-    tables: dict = field(default_factory=dict)  # table name -> {column: array}
-    node_paths: list = field(default_factory=list)
-    material_names: list = field(default_factory=list)
+    dynamics: tuple
+    node_paths: tuple = ()
+    material_names: tuple = ()
     fields: tuple = ()  # extra per-particle fields the declared plugins need
     material_fields: dict = field(default_factory=dict)  # material -> {settable field: default value}
 

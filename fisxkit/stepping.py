@@ -96,7 +96,7 @@ class CFL:
                 if near is None:  # particles close enough to touch within a few steps
                     near = self.proximity(state, min(SKIN * self.safety, 1.0))  # the search covers one skin
                 kwargs["near"] = near
-            for name, value in fn(state, d.constants, self.model.tables, **kwargs).items():
+            for name, value in fn(state, d.constants, state.local_tables(), **kwargs).items():
                 out[name] = min(out.get(name, math.inf), value)
         if self.only is not None:
             out = {k: v for k, v in out.items() if k in self.only}

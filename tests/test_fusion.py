@@ -65,7 +65,7 @@ def naive_forces(s, model):
     pd = model.dynamic("pair-damping").params
     fd = np.where(d < pd["range"], -pd["damping"] * vn * (1 - d / pd["range"]), 0.0)
     out["pair-damping"] = (fd[:, :, None] * u).sum(axis=1)
-    t = model.tables["binders"]
+    t = s.local_tables()["binders"]
     fb = np.zeros_like(p)
     for a, b, rest, k, cb in zip(t["a"], t["b"], t["rest"], t["stiffness"], t["damping"]):
         x = p[a] - p[b]

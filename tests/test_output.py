@@ -64,7 +64,7 @@ def test_vtp_frames_read_back_with_vtk(straight):
         assert pd.GetArray(name) is not None, name
     np.testing.assert_array_equal(vtk_to_numpy(pd.GetArray("id")), sim.state.id)
     np.testing.assert_array_equal(vtk_to_numpy(pd.GetArray("velocity")), sim.velocities)
-    assert poly.GetNumberOfLines() == len(sim.model.tables["binders"]["a"])
+    assert poly.GetNumberOfLines() == len(sim.state.tables["binders"]["a"])
     assert poly.GetNumberOfVerts() == sim.state.n
 
 

@@ -265,7 +265,7 @@ def test_two_thousand_particles_poured_into_a_closed_box_stay_inside():
           face: {}
         """)
     grains = ~sim.state.fixed
-    assert grains.sum() >= 2000 and sim.model.tables["faces"]["a"].size == 432
+    assert grains.sum() >= 2000 and sim.state.tables["faces"]["a"].size == 432
     for _ in range(1500):  # 0.3 s: thousands of wall, edge and corner hits
         sim.step()
     inside = np.all(np.abs(sim.positions[grains]) < 0.3, axis=1)

@@ -79,9 +79,9 @@ def test_mesh_file_becomes_particles_faces_and_cylinders(tmp_path):
           face: {{}}
         """)
     assert sim.state.n == len(sphere.vertices)
-    assert len(sim.model.tables["faces"]["a"]) == len(sphere.faces)
-    assert len(sim.model.tables["cylinders"]["a"]) == len(sphere.edges_unique)
-    assert len(sim.model.tables["binders"]["a"]) == len(sphere.edges_unique)
+    assert len(sim.state.tables["faces"]["a"]) == len(sphere.faces)
+    assert len(sim.state.tables["cylinders"]["a"]) == len(sphere.edges_unique)
+    assert len(sim.state.tables["binders"]["a"]) == len(sphere.edges_unique)
 
 
 def test_a_face_dynamic_without_faces_is_refused():

@@ -10,22 +10,24 @@ import numpy as np
 
 from .. import fusion
 from ..errors import PluginError
+from ..state import PARTICLE_COLUMNS
 from ..timing import Timings
+from .base import Backend
 from .cells import CellList, bin_boxes, near, vertex_lists
 
 
-class SingleScope:
-    """The backend interface: ``forces(state)`` fills every accumulator; ``timings`` holds
-    seconds per part of the step (cells, each phase, bonds, bodies)."""
+class SingleScope(Backend):
+    """One scope: the whole state, sorted into a cell list every step, each phase's fused
+    kernel parallel over chunks of the sorted particles (the contract: fisxkit/backends/base.py)."""
 
     def __init__(self, model, state, params):
+        super().__init__(model, state, params)
         threads = params.get("threads") or numba.config.NUMBA_NUM_THREADS
         numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
         self.threads = numba.get_num_threads()
         self.nchunks = max(8, self.threads)
-        self.model = model
         self.plan = fusion.plan(model, state)
-        self.kernels = fusion.compile_module(self.plan, model.tables)
+        self.kernels = fusion.compile_module(self.plan, state.tables)
         self.cells = CellList()
         self.timings = Timings()
         self.labels = {p: f"pairs, phase {p} ({', '.join([t.bound.spec.name for t in terms] + [model.dynamics[i].spec.name for i in self.plan.shadows.get(p, {}).values()])})"
@@ -38,37 +40,40 @@ class SingleScope:
         self.static = {}  # per-particle arrays the kernels read that are not state fields
         self._sorted = {}
         self._buffers = {}
-        self._capacity = None  # the state capacity the per-particle arrays were sized for
-        self.resize(state)
+        self._rows = None  # (capacity, the tables' particle rows) the row-indexed structures were built for
+        self.particles_changed(state)
         self.update_params()
 
-    def resize(self, state, remap=None):
-        """Follow a change in the particle count. Per-particle arrays are sized to the state's
-        capacity, so added particles need nothing here unless the store grew; removal (``remap``
-        given: old index -> new) rebuilds what is indexed by particle (bonds, geometry vertices)."""
+    def particles_changed(self, state):
+        """Follow a change of the state's rows. Per-particle arrays are sized to the state's
+        capacity; what is indexed by row (bonds, geometry vertices) is rebuilt unless the
+        change only appended particles no table uses."""
         cap = state.capacity
-        if remap is None and self._capacity == cap:
-            return
-        self._capacity = cap
+        tables = state.local_tables()
+        rows = [c[k] for c in tables.values() for k in PARTICLE_COLUMNS if k in c]
+        if self._rows is not None and self._rows[0] == cap and all(
+                np.array_equal(a, b) for a, b in zip(self._rows[1], rows)):
+            return  # appended particles only: the tables name the same rows
+        self._rows = (cap, rows)
         model = self.model
-        self._bonds = {t.key: _bond_csr(model.tables[t.bound.spec.table], cap) for t in self.plan.bonds}
+        self._bonds = {t.key: _bond_csr(tables[t.bound.spec.table], cap) for t in self.plan.bonds}
         self._binned.clear()
         if self.kinds:
             geom = np.full(cap, -1, np.int64)  # node of the geometry a particle is a vertex of
             active = {"faces": "faces" in self.kinds, "cylinders": bool(self.kinds & {"cylinders", "cylinder_pairs"})}
             for table, cols in (("faces", "abc"), ("cylinders", "ab")):
-                if active[table] and table in model.tables:
+                if active[table] and table in tables:
                     for col in cols:
-                        geom[model.tables[table][col]] = model.tables[table]["node"]
+                        geom[tables[table][col]] = tables[table]["node"]
             self.static["geom_node"] = geom
         if "faces" in self.kinds:
-            t = model.tables["faces"]
+            t = tables["faces"]
             tri = np.stack([t["a"], t["b"], t["c"]], axis=1)
             fv_start, fv_items = vertex_lists(tri, cap)
             self._shadow.update(tri=tri, tri_node=t["node"], fv_start=fv_start, fv_items=fv_items)
             self._static_geometry["tri"] = bool(np.all(state.fixed[tri]))
         if self.kinds & {"cylinders", "cylinder_pairs"}:
-            t = model.tables["cylinders"]
+            t = tables["cylinders"]
             seg = np.stack([t["a"], t["b"]], axis=1)
             sv_start, sv_items = vertex_lists(seg, cap)
             self._shadow.update(seg=seg, seg_node=t["node"], sv_start=sv_start, sv_items=sv_items)
@@ -168,7 +173,7 @@ class SingleScope:
                 t0 = self.timings.tick(self.labels[phase], t0)
         for t in self.plan.bonds:
             start, other, row = self._bonds[t.key]
-            table = self.model.tables[t.bound.spec.table]
+            table = state.local_tables()[t.bound.spec.table]
             env = dict(n=n, bond_start=start, bond_other=other, bond_row=row, **self.params,
                        **state.arrays, **{f"t_{c}": table[c] for c in table})
             self._call(f"bond{t.key}", env, [t])
@@ -199,6 +204,10 @@ class SingleScope:
 
     def kernel_source(self) -> str:
         return self.kernels.SOURCE
+
+    @property
+    def kernel_path(self) -> str:
+        return self.kernels.SOURCE_PATH
 
 
 def _bond_csr(table, n):

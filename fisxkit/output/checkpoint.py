@@ -1,5 +1,9 @@
 """Checkpoints: the full state and topology in one .npz, written atomically (temp, rename).
 
+The rows are sorted by particle id and the topology's particle columns (``a``, ``b``, ``c``)
+are rows of that order, so nothing in the file depends on how the run held its particles
+(how many processes, in what order): a run resumes from it whatever its decomposition.
+
 Reading one is checked before anything is trusted (:func:`read_checkpoint`, :func:`restore`):
 the archive's members and array headers (fisxkit/files.py), the meta's types, one row count
 for every field, finite values, ids that are unique, index columns that name existing
@@ -23,15 +27,27 @@ FORMAT = 1
 INDEX_COLUMNS = ("a", "b", "c")  # topology columns that hold particle indices
 
 
+def sorted_by_id(state):
+    """(arrays, tables) of ``state`` with rows in increasing id and the tables' particle
+    columns as rows of that order."""
+    order = np.argsort(state.id, kind="stable")
+    arrays = {k: v[order] for k, v in state.arrays.items()} if np.any(np.diff(order) != 1) else dict(state.arrays)
+    ids = arrays["id"]
+    tables = {t: {c: np.searchsorted(ids, v) if c in INDEX_COLUMNS else v for c, v in cols.items()}
+              for t, cols in state.tables.items()}
+    return arrays, tables
+
+
 def write_checkpoint(path, sim, extra=None):
     path = Path(path)
     s = sim.state
+    rows, tables = sorted_by_id(s)
     meta = {"format": FORMAT, "time": s.time, "step": s.step, "frame": s.frame, "next_id": s.next_id,
             "scene_hash": sim.config.text_hash, "scene": sim.config.scene["name"], "ledger": sim.ctx.ledger,
             "controllers": [c.state() if hasattr(c, "state") else None for c in sim.controller_list],
             **(extra or {})}
-    arrays = {f"state/{k}": v for k, v in s.arrays.items()}
-    for table, cols in sim.model.tables.items():
+    arrays = {f"state/{k}": v for k, v in rows.items()}
+    for table, cols in tables.items():
         arrays.update({f"table/{table}/{c}": v for c, v in cols.items()})
     tmp = path.with_name(path.name + f".tmp{os.getpid()}.npz")
     try:
@@ -111,8 +127,8 @@ def restore(sim, path):
         return set(mine) == set(theirs) and all(
             mine[k].shape[first_axis:] == theirs[k].shape[first_axis:] and mine[k].dtype == theirs[k].dtype
             for k in mine)
-    if (not same(s.arrays, arrays, first_axis=1) or set(tables) != set(sim.model.tables)  # any count
-            or not all(same(sim.model.tables[t], cols) for t, cols in tables.items())):
+    if (not same(s.arrays, arrays, first_axis=1) or set(tables) != set(s.tables)  # any count
+            or not all(same(s.tables[t], cols) for t, cols in tables.items())):
         raise InputError(f"{path} holds other particles, fields, topology or controllers than the scene builds; "
                          f"run without --resume to start afresh")
     problem = _meta_problem(meta, sim.controller_list) or _values_problem(sim, meta, arrays)
@@ -121,9 +137,9 @@ def restore(sim, path):
     s.resize(len(arrays["id"]))
     for k, v in arrays.items():
         s.arrays[k][...] = v
-    for table, cols in tables.items():
-        for c, v in cols.items():
-            sim.model.tables[table][c][...] = v
+    s.tables = {t: {c: arrays["id"][v] if c in INDEX_COLUMNS else v.copy() for c, v in cols.items()}
+                for t, cols in tables.items()}
+    s.changed()
     s.time, s.step, s.frame, s.next_id = float(meta["time"]), int(meta["step"]), int(meta["frame"]), int(meta["next_id"])
     sim.ctx.ledger.update(meta.get("ledger", {}))
     for i, (ctl, saved) in enumerate(zip(sim.controller_list, meta.get("controllers", []))):
@@ -133,7 +149,7 @@ def restore(sim, path):
             except (KeyError, TypeError, ValueError, AttributeError, IndexError):
                 raise InputError(f"{path}: the saved state of controller {i} cannot be read; it cannot be "
                                  f"resumed") from None
-    sim.particles_changed(np.arange(s.n))
+    sim.particles_changed()
     return meta
 
 

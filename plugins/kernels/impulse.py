@@ -84,7 +84,7 @@ class Impulse:
 
     def _frame_points(self, ctx):
         s = ctx.state
-        return s.position[np.searchsorted(s.id, self.frame_ids)]  # ids stay in increasing order
+        return s.position[s.rows(self.frame_ids)]
 
     def current_direction(self, ctx):
         if self.frame_ids is None:
