@@ -210,10 +210,11 @@ def test_kernel_prints_one_neighbour_loop_per_phase():
     # split the generated module into its top-level functions
     functions = {m.group(1): m.group(0)
                  for m in re.finditer(r"^def (\w+)\(.*?(?=^\S|\Z)", source, flags=re.S | re.M)}
-    phases = {name: body for name, body in functions.items() if re.fullmatch(r"phase\d+", name)}
+    phases = {name: body for name, body in functions.items() if re.fullmatch(r"_scope_phase\d+", name)}
     assert phases, sorted(functions)
-    for name, body in phases.items():
+    for name, body in phases.items():  # the traversal of one scope; the drivers (phase1, tiles_phase1) call it
         assert body.count("for j in range(") == 1, name
+    assert {"phase1", "tiles_phase1"} <= set(functions)
     # jelly: repulsion is the only pair dynamic, so one phase; binders a bond loop, gravity a body loop
     assert len(phases) == 1
     assert any(name.startswith("bond") for name in functions) and "bodies" in functions

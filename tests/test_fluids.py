@@ -120,7 +120,7 @@ def test_fused_combination_equals_naive_sum(names):
         assert np.abs(s.force - force).max() <= 1e-12 * np.abs(force).max()
     if "thermal" in names:
         assert np.abs(s.heat - heat).max() <= 1e-12 * np.abs(heat).max()
-    phases = sim.kernel_source().count("\ndef phase")
+    phases = sim.kernel_source().count("\ndef _scope_phase")
     assert phases == (2 if "attraction" in names else 1)  # one traversal per phase, whatever the mix
 
 

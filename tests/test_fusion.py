@@ -128,7 +128,7 @@ def test_full_traversal_equals_half(cloud):
 def test_one_neighbour_loop_per_phase(cloud):
     src = cloud.kernel_source()
     phases = re.split(r"\ndef ", src)
-    phase_fns = [p for p in phases if re.match(r"phase\d+\(", p)]
+    phase_fns = [p for p in phases if re.match(r"_scope_phase\d+\(", p)]  # the traversal; drivers schedule it
     assert len(phase_fns) == 1  # repulsion and pair-damping share phase 1
     body = phase_fns[0].split("\n\n\n")[0]
     assert body.count("for j in range(") == 1

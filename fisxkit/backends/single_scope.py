@@ -40,6 +40,7 @@ class SingleScope(Backend):
         self.static = {}  # per-particle arrays the kernels read that are not state fields
         self._sorted = {}
         self._buffers = {}
+        self._identity = np.zeros(0, np.int64)
         self._rows = None  # (capacity, the tables' particle rows) the row-indexed structures were built for
         self.particles_changed(state)
         self.update_params()
@@ -147,30 +148,41 @@ class SingleScope(Backend):
         for name in self.accumulators:
             state.arrays[name].fill(0.0)
         t0 = self.timings.tick("zero accumulators", t0)
+        if self.plan.phases and state.n:
+            t0 = self.pair_phases(state, t0)
+        self.bonds_and_bodies(state, t0)
+
+    def pair_phases(self, state, t0):
+        """Every pair phase, into the state's accumulators; returns the clock after."""
         n = state.n
         k = self.kernels
-        if self.plan.phases and n:
-            rc = self.reach(state)
-            self.cells.build(state.position, rc)
-            shadow = self._bin_shadows(state, self.shadow_reach(state)) if self._shadow else {}
-            t0 = self.timings.tick("cell list", t0)
-            c = self.cells
-            for phase, terms in self.plan.phases.items():
-                gather = getattr(k, f"GATHER_phase{phase}")
-                getattr(k, f"gather_phase{phase}")(c.order, *(self.static[f][:n] if f in self.static else state.arrays[f]
-                                                      for f in gather),
-                                                    *(self._sorted[f] for f in gather))
-                env = dict(n=n, nchunks=self.nchunks, order=c.order, scell=c.scell, cell_start=c.cell_start,
-                           nx=c.dims[0], ny=c.dims[1], nz=c.dims[2], rc2=rc * rc, **self.params)
-                for f in gather:
-                    env[f"s_{f}"] = self._sorted[f]
-                env.update(shadow)
-                for name, buf in self._buffers.items():
-                    env[f"buf_{name}"] = buf
-                for name in self.accumulators:
-                    env[name] = state.arrays[name]
-                self._call(f"phase{phase}", env, terms)
-                t0 = self.timings.tick(self.labels[phase], t0)
+        rc = self.reach(state)
+        self.cells.build(state.position, rc)
+        shadow = self._bin_shadows(state, self.shadow_reach(state)) if self._shadow else {}
+        t0 = self.timings.tick("cell list", t0)
+        c = self.cells
+        for phase, terms in self.plan.phases.items():
+            gather = getattr(k, f"GATHER_phase{phase}")
+            getattr(k, f"gather_phase{phase}")(c.order, *(self.static[f][:n] if f in self.static else state.arrays[f]
+                                                  for f in gather),
+                                                *(self._sorted[f] for f in gather))
+            env = dict(n=n, nchunks=self.nchunks, order=c.order, ident=self._ident(n), scell=c.scell,
+                       cell_lo=c.cell_start[:-1], cell_hi=c.cell_start[1:],
+                       nx=c.dims[0], ny=c.dims[1], nz=c.dims[2], rc2=rc * rc, **self.params)
+            for f in gather:
+                env[f"s_{f}"] = self._sorted[f]
+            env.update(shadow)
+            for name, buf in self._buffers.items():
+                env[f"chunk_{name}"] = buf
+            for name in self.accumulators:
+                env[name] = state.arrays[name]
+            self._call(f"phase{phase}", env, terms)
+            t0 = self.timings.tick(self.labels[phase], t0)
+        return t0
+
+    def bonds_and_bodies(self, state, t0):
+        """The bond loops and the body forces, on the state's rows."""
+        n = state.n
         for t in self.plan.bonds:
             start, other, row = self._bonds[t.key]
             table = state.local_tables()[t.bound.spec.table]
@@ -201,6 +213,12 @@ class SingleScope(Backend):
             first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
             raise PluginError(f"the fused kernel {name} of {self.kernels.SOURCE_PATH} failed to compile "
                               f"for dynamics {who}: {first}; see `fisxkit kernel SCENE`") from exc
+
+    def _ident(self, n):
+        """0, 1, ..., n - 1 (the outer rows write their own sorted row), kept between steps."""
+        if len(self._identity) < n:
+            self._identity = np.arange(max(n, 64), dtype=np.int64)
+        return self._identity[:n]
 
     def kernel_source(self) -> str:
         return self.kernels.SOURCE

@@ -1,0 +1,363 @@
+"""Generated pair phases: one neighbour traversal per phase, written as a function of one
+scope, and the drivers that schedule scopes over threads.
+
+``_scope_phase<P>(i0, i1, cb, nx, ny, nz, ...)`` runs serially over the outer rows
+``[i0, i1)`` of sorted arrays (``s_position`` ...), whose cell ``scell[i]`` is a cell of a
+local grid of ``nx * ny * nz`` cells starting at ``cb`` in ``cell_lo``/``cell_hi`` (the rows of
+each cell). It adds each outer row's own share to ``own_<out>[dest[i]]`` and, in a half
+traversal, the partner's share (and the shadow vertices') to ``buf_<out>[j]``. It never owns a
+parallel loop: the drivers do.
+
+* ``phase<P>`` (``single-scope``): the whole state as one grid; chunks of the sorted rows in
+  parallel, each with its own buffer (``buf_<out>[k]``), reduced after the loop.
+* ``tiles_phase<P>`` (``multi-scope``): one call per tile, tiles in parallel; every tile's
+  rows (owned first, then its halo) are its own copies, so tiles write disjoint rows; the
+  backend then adds every copy's accumulator to its particle, in a fixed order.
+
+``_scope_pairs<P>`` does the same for cylinder-cylinder contacts: the segments ``[A0, A1)``,
+every pair once, in the cell (global coordinates) of the larger of their lower corners,
+counted only inside the scope's block of cells.
+"""
+from __future__ import annotations
+
+from .emit import (DV, components, emit_pair_geometry, emit_separation, emit_terms, emit_unit_vector,
+                   field_reads, geometry_needed, side_vars, unpack_params)
+
+HALF_STENCIL = [(0, 0, 0), (1, 0, 0), (-1, 1, 0), (0, 1, 0), (1, 1, 0)] + [
+    (x, y, 1) for y in (-1, 0, 1) for x in (-1, 0, 1)]
+FULL_STENCIL = [(x, y, z) for z in (-1, 0, 1) for y in (-1, 0, 1) for x in (-1, 0, 1)]
+TILE_ARGS = ("ntiles", "tile_row", "tile_owned", "tile_cell", "tile_dims", "tile_org", "tile_block", "tile_seg")
+
+
+def pair_sources(w, plan):
+    w(0, f"_HALF = np.array({HALF_STENCIL!r}, dtype=np.int64)")
+    w(0, f"_FULL = np.array({FULL_STENCIL!r}, dtype=np.int64)")
+    w(0)
+    for phase in plan.phases:
+        _phase_source(w, plan, phase)
+
+
+class _Phase:
+    """The names a phase's generated functions take."""
+
+    def __init__(self, plan, phase):
+        terms = plan.phases[phase]
+        self.terms = terms
+        self.outputs = plan.outputs(terms)
+        self.half = plan.half(phase)
+        self.reads = field_reads(plan, terms)
+        self.need = geometry_needed(terms)
+        gathered = ["position", "id"] + (["velocity"] if self.need & DV or "velocity" in self.reads else []) + \
+            [f for f in self.reads if f not in ("position", "id", "velocity")]
+        if plan.shadows:  # vertex particles meet other nodes' particles only through shadows
+            gathered += [f for f in ("node", "geom_node") if f not in gathered]
+        self.gathered = gathered
+        self.sorted = [f"s_{f}" for f in gathered]
+        self.kinds = plan.shadows.get(phase, {})
+        self.sterms = [t for t in terms if t.bound.spec.shadows]
+        self.params = list(dict.fromkeys([f"P{t.index}" for t in terms] + [f"P{i}" for i in self.kinds.values()]))
+        shadow = ["rank", "sh2"] if self.kinds else []  # sh2: squared reach of the shadow dynamics
+        if "faces" in self.kinds:
+            shadow += ["tri", "tri_node", "fc_start", "fc_items", "fc_lo", "fc_hi", "fv_start", "fv_items"]
+        if "cylinders" in self.kinds or "cylinder_pairs" in self.kinds:
+            shadow += ["seg", "seg_node", "sc_start", "sc_items", "sc_ranges", "sc_lo", "sc_hi", "sv_start", "sv_items"]
+        self.shadow = shadow
+        self.own = [f"own_{o.name}" for o in self.outputs]
+        self.buf = [f"buf_{o.name}" for o in self.outputs] if self.half else []
+        self.data = ["rc2"] + self.sorted + self.params + self.shadow  # what every scope call passes on
+
+
+def _phase_source(w, plan, phase):
+    ph = _Phase(plan, phase)
+    out_args = [o.name for o in ph.outputs]
+    w(0, f"GATHER_phase{phase} = {tuple(ph.gathered)!r}")
+    w(0, f"HALF_phase{phase} = {ph.half!r}")
+    w(0)
+    w(0, "@njit(parallel=True, cache=True, fastmath=True)")
+    w(0, f"def gather_phase{phase}(order, {', '.join(ph.gathered)}, {', '.join(ph.sorted)}):")
+    w(1, "for s in prange(order.shape[0]):")
+    w(2, "o = order[s]")
+    for f in ph.gathered:
+        if plan.fields[f] == ():
+            w(2, f"s_{f}[s] = {f}[o]")
+        else:
+            for k in range(plan.fields[f][0]):
+                w(2, f"s_{f}[s, {k}] = {f}[o, {k}]")
+    w(0)
+    w(0)
+    _scope_source(w, plan, phase, ph)
+    pairs = "cylinder_pairs" in ph.kinds
+    if pairs:
+        _pairs_source(w, plan, phase, ph)
+    data = ", ".join(ph.data)
+
+    # single-scope: chunks of the sorted rows; with reactions, a buffer per chunk, reduced after
+    chunk_bufs = [f"chunk_{o.name}" for o in ph.outputs] if ph.half else []
+    sig = (["n", "nchunks", "order", "ident", "scell", "cell_lo", "cell_hi", "nx", "ny", "nz"] + ph.data +
+           chunk_bufs + out_args)
+    w(0, f"ARGS_phase{phase} = {tuple(sig)!r}")
+    w(0)
+    w(0, "@njit(parallel=True, cache=True, fastmath=True)")
+    w(0, f"def phase{phase}({', '.join(sig)}):")
+    w(1, "for k in prange(nchunks):")
+    if ph.half:
+        targets = ", ".join(f"chunk_{o.name}[k]" for o in ph.outputs)
+        w(2, f"_scope_phase{phase}(k * n // nchunks, (k + 1) * n // nchunks, 0, nx, ny, nz, scell, cell_lo, cell_hi, "
+             f"{data}, ident, {targets}, {targets})")
+    else:
+        w(2, f"_scope_phase{phase}(k * n // nchunks, (k + 1) * n // nchunks, 0, nx, ny, nz, scell, cell_lo, cell_hi, "
+             f"{data}, order, {', '.join(out_args)})")
+    if pairs:
+        targets = ", ".join(f"chunk_{o.name}[k]" for o in ph.outputs)
+        w(1, "m = seg.shape[0]")
+        w(1, "for k in prange(nchunks):")
+        w(2, f"_scope_pairs{phase}(k * m // nchunks, (k + 1) * m // nchunks, 0, 0, 0, 0, nx, ny, nz, 0, nx, 0, ny, 0, nz, "
+             f"{data}, {targets})")
+    if ph.half:
+        w(1, "for s in prange(n):")
+        w(2, "o = order[s]")
+        for o in ph.outputs:
+            for comp in components(o.shape):
+                sub = f", {comp[1:]}" if comp else ""
+                w(2, "acc = 0.0")
+                w(2, "for k in range(nchunks):")
+                w(3, f"acc += chunk_{o.name}[k, s{sub}]")
+                w(3, f"chunk_{o.name}[k, s{sub}] = 0.0")
+                w(2, f"{o.name}[o{sub}] += acc")
+    w(0)
+    w(0)
+
+    # multi-scope: one scope per tile, tiles in parallel, each writing only its own rows
+    sig = list(TILE_ARGS) + ["ident", "scell", "cell_lo", "cell_hi"] + ph.data + ph.own
+    w(0, f"ARGS_tiles_phase{phase} = {tuple(sig)!r}")
+    w(0)
+    w(0, "@njit(parallel=True, cache=True, fastmath=True)")
+    w(0, f"def tiles_phase{phase}({', '.join(sig)}):")
+    w(1, "for t in prange(ntiles):")
+    w(2, "r0 = tile_row[t]")
+    own = ", ".join(ph.own)
+    w(2, f"_scope_phase{phase}(r0, r0 + tile_owned[t], tile_cell[t], tile_dims[t, 0], tile_dims[t, 1], tile_dims[t, 2], "
+         f"scell, cell_lo, cell_hi, {data}, ident, {own}{', ' + own if ph.half else ''})")
+    if pairs:
+        w(2, f"_scope_pairs{phase}(tile_seg[t, 0], tile_seg[t, 1], tile_cell[t], tile_org[t, 0], tile_org[t, 1], "
+             f"tile_org[t, 2], tile_dims[t, 0], tile_dims[t, 1], tile_dims[t, 2], tile_block[t, 0], tile_block[t, 1], "
+             f"tile_block[t, 2], tile_block[t, 3], tile_block[t, 4], tile_block[t, 5], {data}, {own})")
+    w(0)
+    w(0)
+
+
+def _scope_source(w, plan, phase, ph):
+    """The traversal of one scope's outer rows [i0, i1)."""
+    sig = ["i0", "i1", "cb", "nx", "ny", "nz", "scell", "cell_lo", "cell_hi"] + ph.data + ["dest"] + ph.own + ph.buf
+    w(0, "@njit(cache=True, fastmath=True)")
+    w(0, f"def _scope_phase{phase}({', '.join(sig)}):")
+    w(1, "nxy = nx * ny")
+    i_lines, i_vars = side_vars(plan, ph.reads, "i", "_i")
+    j_lines, j_vars = side_vars(plan, ph.reads, "j", "_j")
+    side = {**i_vars, **j_vars}
+    unpack_params(w, 1, plan, ph.terms)
+    for kind, index in ph.kinds.items():
+        w(1, f"self_{kind} = P{index}[0] > 0.0")
+    stencil = "_HALF" if ph.half else "_FULL"
+    w(1, "for i in range(i0, i1):")
+    d = 2
+    w(d, "xi = s_position[i, 0]")
+    w(d, "yi = s_position[i, 1]")
+    w(d, "zi = s_position[i, 2]")
+    w(d, "id_i_ = s_id[i]")
+    geometry = bool(plan.shadows)
+    if geometry:
+        w(d, "node_i_ = s_node[i]")
+        w(d, "geom_i_ = s_geom_node[i] >= 0")
+    if "velocity" in ph.gathered:
+        w(d, "vix = s_velocity[i, 0]")
+        w(d, "viy = s_velocity[i, 1]")
+        w(d, "viz = s_velocity[i, 2]")
+    for line in i_lines:
+        w(d, line)
+    for o in ph.outputs:
+        for comp in components(o.shape):
+            w(d, f"a_{o.name}{comp} = 0.0")
+    w(d, "c = scell[i]")
+    w(d, "cz = c // nxy")
+    w(d, "cy = (c - cz * nxy) // nx")
+    w(d, "cx = c - cz * nxy - cy * nx")
+    w(d, f"for t in range({stencil}.shape[0]):")
+    w(d + 1, f"qx = cx + {stencil}[t, 0]")
+    w(d + 1, f"qy = cy + {stencil}[t, 1]")
+    w(d + 1, f"qz = cz + {stencil}[t, 2]")
+    w(d + 1, "if qx < 0 or qx >= nx or qy < 0 or qy >= ny or qz < 0 or qz >= nz:")
+    w(d + 2, "continue")
+    w(d + 1, "q = cb + qx + nx * (qy + ny * qz)")
+    w(d + 1, "j0 = cell_lo[q]")
+    if ph.half:
+        w(d + 1, "if t == 0:")
+        w(d + 2, "j0 = i + 1")
+    w(d + 1, "for j in range(j0, cell_hi[q]):")
+    dd = d + 2
+    if not ph.half:
+        w(dd, "if j == i:")
+        w(dd + 1, "continue")
+    emit_separation(w, dd, "s_position[j, 0]", "s_position[j, 1]", "s_position[j, 2]", "rc2")
+    if geometry:
+        w(dd, "if (geom_i_ or s_geom_node[j] >= 0) and node_i_ != s_node[j]:")
+        w(dd + 1, "continue  # a geometry vertex: the pair meets through the shadow instead")
+    emit_pair_geometry(w, dd, ph.need, "j", "id_i_ < s_id[j]")
+    for line in j_lines:
+        w(dd, line)
+    emit_terms(w, dd, ph.terms, ph.outputs, side, guard=True)
+    for o in ph.outputs:
+        for comp in components(o.shape):
+            w(dd, f"a_{o.name}{comp} += p_{o.name}{comp}")
+            if ph.half:
+                sign = "-=" if o.reaction == "opposite" else "+="
+                w(dd, f"buf_{o.name}[j{', ' + comp[1:] if comp else ''}] {sign} p_{o.name}{comp}")
+    if "faces" in ph.kinds:
+        _emit_shadow(w, d, plan, ph, "faces")
+    if "cylinders" in ph.kinds:
+        _emit_shadow(w, d, plan, ph, "cylinders")
+    for o in ph.outputs:
+        for comp in components(o.shape):
+            w(d, f"own_{o.name}[dest[i]{', ' + comp[1:] if comp else ''}] += a_{o.name}{comp}")
+    w(0)
+    w(0)
+
+
+def _interpolated(plan, fields, suffix, ranks, weights):
+    """Lines setting ``<field><suffix>`` on a shadow: the vertex values weighted, except the
+    inverse mass, sum w² / m (the effective inverse mass of a point of the simplex)."""
+    lines = []
+    for f in fields:
+        def mix(sub=""):
+            return " + ".join(f"{wt}{' * ' + wt if f == 'inv_mass' else ''} * s_{f}[{r}{sub}]"
+                              for r, wt in zip(ranks, weights))
+        shape = plan.fields[f]
+        if shape == ():
+            lines.append(f"{f}{suffix} = {mix()}")
+        else:
+            lines.append(f"{f}{suffix} = ({', '.join(mix(f', {k}') for k in range(shape[0]))})")
+    return lines
+
+
+def _emit_contact(w, d, plan, ph, i_ranks, i_weights, j_ranks, j_weights, fallback):
+    """Geometry, fields, terms and scatter for one shadow contact; dx, dy, dz, d2 are set."""
+    reads = field_reads(plan, ph.sterms)
+    emit_unit_vector(w, d, "1e-12", fallback)  # on the surface itself (round-off aside): the normal
+    if ph.need & DV:
+        for k, c in enumerate("xyz"):
+            vi = f"vi{c}" if i_ranks is None else " + ".join(f"{wt} * s_velocity[{r}, {k}]" for r, wt in zip(i_ranks, i_weights))
+            vj = " + ".join(f"{wt} * s_velocity[{r}, {k}]" for r, wt in zip(j_ranks, j_weights))
+            w(d, f"dv{c} = ({vi}) - ({vj})")
+        w(d, "vn = dvx * ux + dvy * uy + dvz * uz")
+    if i_ranks is not None:
+        for line in _interpolated(plan, reads, "_i", i_ranks, i_weights):
+            w(d, line)
+    for line in _interpolated(plan, reads, "_j", j_ranks, j_weights):
+        w(d, line)
+    side = {f"{f}{s}": f"{f}{s}" for f in reads for s in ("_i", "_j")}
+    emit_terms(w, d, ph.sterms, ph.outputs, side, guard=True)
+    for o in ph.outputs:
+        for comp in components(o.shape):
+            sub = f", {comp[1:]}" if comp else ""
+            same = "+=" if o.reaction == "equal" else "-="
+            if i_ranks is None:
+                w(d, f"a_{o.name}{comp} += p_{o.name}{comp}")
+            else:
+                for r, wt in zip(i_ranks, i_weights):
+                    w(d, f"buf_{o.name}[{r}{sub}] += {wt} * p_{o.name}{comp}")
+            for r, wt in zip(j_ranks, j_weights):
+                w(d, f"buf_{o.name}[{r}{sub}] {same} {wt} * p_{o.name}{comp}")
+
+
+def _emit_shadow(w, d, plan, ph, kind):
+    """Inside particle i's loop: contacts with the faces (or cylinders) listed in its cell.
+    Vertices are rows of the sorted arrays through ``rank`` (the identity for a tile, whose
+    tables already name its rows)."""
+    faces = kind == "faces"
+    start, items, verts = ("fc_start", "fc_items", "tri") if faces else ("sc_start", "sc_items", "seg")
+    w(d, f"for e in range({start}[cb + c], {start}[cb + c + 1]):")
+    d += 1
+    w(d, f"f = {items}[e]")
+    names = ["va", "vb", "vc"] if faces else ["va", "vb"]
+    ranks = ["ra", "rb", "rc_"] if faces else ["ra", "rb"]
+    for k, (r, v) in enumerate(zip(ranks, names)):
+        w(d, f"{r} = rank[{verts}[f, {k}]]")
+    w(d, f"if {' or '.join(f'{r} == i' for r in ranks)}:")
+    w(d + 1, "continue")
+    pre = "fc" if faces else "sc"
+    w(d, f"if (xi < {pre}_lo[f, 0] or xi > {pre}_hi[f, 0] or yi < {pre}_lo[f, 1] or yi > {pre}_hi[f, 1]"
+         f" or zi < {pre}_lo[f, 2] or zi > {pre}_hi[f, 2]):")
+    w(d + 1, "continue  # outside the grown box: too far")
+    w(d, f"if not self_{kind} and {verts}_node[f] == node_i_:")
+    w(d + 1, "continue")
+    coords = ", ".join(f"s_position[{r}, {k}]" for r in ranks for k in range(3))
+    if faces:
+        w(d, f"px, py, pz, wa, wb, wc, region = _tri(xi, yi, zi, {coords})")
+        weights = ["wa", "wb", "wc"]
+    else:
+        w(d, f"px, py, pz, tt, region = _seg(xi, yi, zi, {coords})")
+        w(d, "wa = 1.0 - tt")
+        weights = ["wa", "tt"]
+    emit_separation(w, d, "px", "py", "pz", "sh2")
+    if faces:
+        w(d, "if not _face_counts(f, region, xi, yi, zi, px, py, pz, tri, fv_start, fv_items, s_position, rank):")
+        fallback = f"_normal({coords})"
+    else:
+        w(d, "if not _seg_counts(f, region, xi, yi, zi, px, py, pz, seg, sv_start, sv_items, s_position, rank):")
+        fallback = "(1.0, 0.0, 0.0)"
+    w(d + 1, "continue")
+    _emit_contact(w, d, plan, ph, None, None, ranks, weights, fallback)
+
+
+def _pairs_source(w, plan, phase, ph):
+    """Cylinder-cylinder contacts of the segments [A0, A1): every pair whose grown boxes share
+    a cell, once, in the cell of the larger of their lower corners (``sc_ranges``: global cell
+    coordinates), when that cell lies in the scope's block [bx0, bx1) x [by0, by1) x [bz0, bz1);
+    the scope's cell (x, y, z) is ``cb`` + the local index from its origin (ox, oy, oz)."""
+    sig = (["A0", "A1", "cb", "ox", "oy", "oz", "nx", "ny", "nz", "bx0", "bx1", "by0", "by1", "bz0", "bz1"] + ph.data +
+           ph.buf)
+    w(0, "@njit(cache=True, fastmath=True)")
+    w(0, f"def _scope_pairs{phase}({', '.join(sig)}):")
+    unpack_params(w, 1, plan, ph.terms)
+    for kind, index in ph.kinds.items():
+        w(1, f"self_{kind} = P{index}[0] > 0.0")
+    w(1, "for A in range(A0, A1):")
+    d = 2
+    w(d, "a0 = seg[A, 0]")
+    w(d, "a1 = seg[A, 1]")
+    w(d, "ra0 = rank[a0]")
+    w(d, "ra1 = rank[a1]")
+    w(d, "for z in range(max(sc_ranges[A, 4], bz0), min(sc_ranges[A, 5] + 1, bz1)):")
+    w(d + 1, "for y in range(max(sc_ranges[A, 2], by0), min(sc_ranges[A, 3] + 1, by1)):")
+    w(d + 2, "for x in range(max(sc_ranges[A, 0], bx0), min(sc_ranges[A, 1] + 1, bx1)):")
+    d += 3
+    w(d, "cell = cb + (x - ox) + nx * ((y - oy) + ny * (z - oz))")
+    w(d, "for e in range(sc_start[cell], sc_start[cell + 1]):")
+    d += 1
+    w(d, "B = sc_items[e]")
+    w(d, "if B <= A:")
+    w(d + 1, "continue")
+    w(d, "b0 = seg[B, 0]")
+    w(d, "b1 = seg[B, 1]")
+    w(d, "if b0 == a0 or b0 == a1 or b1 == a0 or b1 == a1:")
+    w(d + 1, "continue")
+    w(d, "if not self_cylinder_pairs and seg_node[A] == seg_node[B]:")
+    w(d + 1, "continue")
+    w(d, "if (max(sc_ranges[A, 0], sc_ranges[B, 0]) != x or max(sc_ranges[A, 2], sc_ranges[B, 2]) != y"
+         " or max(sc_ranges[A, 4], sc_ranges[B, 4]) != z):")
+    w(d + 1, "continue  # this pair is handled in another cell")
+    w(d, "rb0 = rank[b0]")
+    w(d, "rb1 = rank[b1]")
+    args = ", ".join(f"s_position[{r}, {k}]" for r in ("ra0", "ra1", "rb0", "rb1") for k in range(3))
+    w(d, f"ss, tt = _segseg({args})")
+    w(d, "ws = 1.0 - ss")
+    w(d, "wt = 1.0 - tt")
+    for k, c in enumerate("xyz"):
+        w(d, f"d{c} = (ws * s_position[ra0, {k}] + ss * s_position[ra1, {k}]) - "
+             f"(wt * s_position[rb0, {k}] + tt * s_position[rb1, {k}])")
+    w(d, "d2 = dx * dx + dy * dy + dz * dz")
+    w(d, "if d2 >= sh2:")
+    w(d + 1, "continue")
+    _emit_contact(w, d, plan, ph, ["ra0", "ra1"], ["ws", "ss"], ["rb0", "rb1"], ["wt", "tt"], "(1.0, 0.0, 0.0)")
+    w(0)
+    w(0)
