@@ -182,7 +182,15 @@ def validate(text: str, file: str = "<scene>", registry=None) -> SceneConfig:
     elif backend.get("type"):
         spec = reg.get("backend", backend["type"])
         rest = {k: v for k, v in backend_raw.items() if k not in ("type", "threads")}
+        before = len(c.problems)
         backend.update(c.params(rest, spec.params, ("backend",), "backend", extra=tuple(rest)))  # unknown keys: above
+        check = getattr(load_plugin(spec.kernel, spec), "check", None) if len(c.problems) == before else None
+        try:
+            if check is not None:
+                check(backend)
+        except ValueError as exc:
+            key = getattr(exc, "key", "")
+            c.add(("backend",) + ((key,) if key else ()), "backend", key, str(exc))
     output = section("output", OUTPUT)
     reference = section("reference", REFERENCE)
     dynamics, bad_dynamics = _dynamics(c, data.get("dynamics"), reg)

@@ -1,0 +1,131 @@
+"""Decomposition invariance: one scene with every kind of dynamic (fluid with attraction and
+viscosity, heat, faces, cylinders and cylinder pairs, binders, an emitter and a sink) gives the
+same run on single-scope and on multi-scope with 1, 8 and 27 tiles, and the same run whatever
+the thread count; every particle is owned by exactly one scope after every step."""
+import numba
+import numpy as np
+import pytest
+
+from conftest import scene
+
+MIXED = """
+scene: {name: mixed, seed: 5}
+time: {frames: 10, frame_time: 0.02}
+integrator: {step: fixed, dt: 2.5e-4}
+BACKEND
+materials:
+  water: {radius: 0.04, density: 1000, viscosity: 0.3, temperature: 330}
+  cloth: {radius: 0.03, density: 800, viscosity: 0.3, temperature: 290}
+  ground: {radius: 0.03, density: 2500, viscosity: 0.3, temperature: 290}
+nodes:
+  - {name: tray, kind: tray, material: ground, size: [1.6, 1.6, 0.5], spacing: 0.2}
+  - name: blanket
+    kind: blanket
+    material: cloth
+    size: [0.9, 0.9, 0]
+    spacing: 0.1
+    transform: {translate: [0, 0, 0.35]}
+    binders: {connect: edges, stiffness: 2000.0, damping: 0.5}
+  - name: rod
+    kind: chain
+    material: cloth
+    links: 6
+    spacing: 0.12
+    transform: {translate: [-0.36, 0.05, 0.45], rotate: [0, 0, 30]}
+    binders: {connect: edges, stiffness: 3000.0, damping: 0.5}
+  - {name: water, kind: block, material: water, size: [0.4, 0.4, 0.24], jitter: 0.002,
+     transform: {translate: [0.05, -0.05, 0.56]}}
+dynamics:
+  repulsion: {stiffness: 2.0e4, restitution: 0.3}
+  attraction: {range: 0.2, stiffness: 6.0, rest_density: 4.0}
+  viscosity: {}
+  thermal: {}
+  binders: {}
+  gravity: {}
+  face: {}
+  cylinder: {}
+  cylinder-cylinder: {}
+controllers:
+  - {type: emitter, material: water, nx: 3, ny: 3, rate: 150, speed: 1.5, position: [0.3, 0.3, 0.85]}
+  - {type: sink, min: [-0.8, -0.8, -0.2], max: [0.8, 0.8, 0.4], materials: [water]}
+"""
+BACKENDS = {"single": "{type: single-scope}", "tiles-1": "{type: multi-scope, tiles: [1, 1, 1]}",
+            "tiles-8": "{type: multi-scope, tiles: [2, 2, 2]}", "tiles-27": "{type: multi-scope, tiles: [3, 3, 3]}"}
+FRAMES = 10
+
+
+def run(backend, threads=0, frames=FRAMES, each_step=None):
+    sim = scene(MIXED.replace("BACKEND", f"backend: {backend[:-1]}, threads: {threads}}}"))
+    for _ in range(frames):
+        if each_step is None:
+            sim.advance_frame()
+        else:
+            sim.advance_frame(each_step)
+    return sim
+
+
+@pytest.fixture(scope="module")
+def reference():
+    return run(BACKENDS["single"])
+
+
+@pytest.mark.parametrize("name", ["tiles-1", "tiles-8", "tiles-27"])
+def test_multi_scope_matches_single_scope(reference, name):
+    a, b = reference, run(BACKENDS[name])
+    sa, sb = a.state, b.state
+    assert a.ctx.ledger == b.ctx.ledger and a.ctx.ledger["emitted"] > 0 and a.ctx.ledger["removed"] > 0
+    assert np.array_equal(sa.id, sb.id)
+    assert np.sum(sa.mass) == np.sum(sb.mass)
+    for field in ("position", "velocity", "temperature"):
+        scale = np.abs(sa.arrays[field]).max()
+        assert np.abs(sa.arrays[field] - sb.arrays[field]).max() <= 1e-9 * scale, field
+    assert np.ptp(sa.temperature[sa.material == 0]) > 1.0  # heat flowed: the check covers it
+    p = a.momentum()
+    assert np.abs(p - b.momentum()).max() <= 1e-12 * np.abs(sa.mass[:, None] * sa.velocity).sum()
+    if name == "tiles-27":
+        assert b.backend.describe()["tiles"] > 8
+
+
+@pytest.mark.parametrize("name", ["single", "tiles-27"])
+def test_results_do_not_depend_on_the_thread_count(name):
+    if numba.config.NUMBA_NUM_THREADS < 2:
+        pytest.skip("one core")
+    a, b = run(BACKENDS[name], threads=1, frames=3), run(BACKENDS[name], threads=2, frames=3)
+    assert a.backend.threads == 1 and b.backend.threads == 2
+    for field in a.state.arrays:
+        assert np.array_equal(a.state.arrays[field], b.state.arrays[field]), field
+
+
+def test_every_particle_is_owned_by_exactly_one_scope_after_every_step():
+    seen = []
+
+    def check(sim):  # after the step, emitters and sinks included: the scopes of the next force pass
+        sim.backend.forces(sim.state)
+        owners = sim.backend.tiling.owners()  # raises if two tiles own one particle
+        assert len(owners) == sim.state.n and np.all(owners >= 0)  # and every particle has one
+        seen.append((sim.state.n, int(np.count_nonzero(sim.backend.tiling.tile_owned))))
+    sim = run(BACKENDS["tiles-27"], frames=FRAMES, each_step=check)
+    counts = {n for n, _ in seen}
+    assert len(counts) > 3 and max(t for _, t in seen) > 8  # the count changed; many tiles owned particles
+    owned = np.concatenate(sim.backend.scopes())
+    assert np.array_equal(np.sort(owned), np.arange(sim.state.n))
+
+
+@pytest.mark.parametrize("backend, message", [
+    ("{type: multi-scope, tiles: [2, 0, 2]}", "key 'tiles': tiles must be three whole numbers from 1 to 4096"),
+    ("{type: multi-scope, tiles: [2, 2]}", "key 'tiles': tiles must be three whole numbers"),
+    ("{type: multi-scope, tiles: [2, 2, 2], tile_size: 1.0}", "key 'tile_size': give tiles or tile_size, not both"),
+    ("{type: multi-scope, tile_size: -1}", "key 'tile_size': expected a value > 0"),
+    ("{type: multi-scope, tilesize: 1}", "key 'tilesize': unknown key"),
+])
+def test_bad_backend_parameters_are_scene_problems(backend, message):
+    from fisxkit.errors import SceneError
+    with pytest.raises(SceneError, match=message):
+        scene(MIXED.replace("BACKEND", f"backend: {backend}"))
+
+
+def test_a_tile_smaller_than_the_cutoff_is_refused():
+    from fisxkit.errors import PluginError
+    with pytest.raises(PluginError, match=r"backend.tile_size \(0.01 m\) is smaller than the interaction cutoff "
+                                          r"\(0.2 m"):
+        scene(MIXED.replace("BACKEND", "backend: {type: multi-scope, tile_size: 0.01}"))
