@@ -37,7 +37,7 @@ WORKLOADS = {
 }
 
 
-def box_yaml(n: int, workload: str = "fluid-box", threads: int = 0) -> str:
+def box_yaml(n: int, workload: str = "fluid-box", threads: int = 0, backend: str = "single-scope") -> str:
     side = n * SPACING
     container = workload == "fluid-container"
     material, dynamics = WORKLOADS["fluid" if container else workload]
@@ -58,7 +58,7 @@ def box_yaml(n: int, workload: str = "fluid-box", threads: int = 0) -> str:
 scene: {{name: {workload}-{n}, seed: 12345}}
 time: {{frames: 1, frame_time: 1.0}}
 integrator: {{step: fixed, dt: 1.0e-3, max_move: 10.0}}
-backend: {{type: single-scope, threads: {threads}}}
+backend: {{type: {backend}, threads: {threads}}}
 materials:
   fluid: {material}{wall_material}
 nodes:
@@ -78,9 +78,9 @@ dynamics:
 """
 
 
-def fluid_box(n: int, threads: int = 0, workload: str = "fluid-box"):
+def fluid_box(n: int, threads: int = 0, workload: str = "fluid-box", backend: str = "single-scope"):
     from .simulation import from_text
-    return from_text(box_yaml(n, workload, threads), f"<{workload} n={n}>")
+    return from_text(box_yaml(n, workload, threads, backend), f"<{workload} n={n}>")
 
 
 def mean_neighbours(pos, h=2.0) -> float:
@@ -91,8 +91,8 @@ def mean_neighbours(pos, h=2.0) -> float:
 
 
 def measure(n: int, steps: int = 200, threads: int = 0, repeat: int = 2, warmup: int = 10,
-            workload: str = "fluid-box") -> dict:
-    sim = fluid_box(n, threads, workload)
+            workload: str = "fluid-box", backend: str = "single-scope") -> dict:
+    sim = fluid_box(n, threads, workload, backend)
     neighbours = mean_neighbours(sim.positions)
     for _ in range(warmup):
         sim.step()
@@ -104,7 +104,7 @@ def measure(n: int, steps: int = 200, threads: int = 0, repeat: int = 2, warmup:
             sim.step()
         best = min(best, time.perf_counter() - t0)
     N = sim.state.n
-    return {"n": n, "particles": N, "steps": steps, "threads": sim.backend.threads, "seconds": best,
+    return {"n": n, "particles": N, "steps": steps, "threads": sim.backend.threads, "backend": backend, "seconds": best,
             "particle_steps_per_second": N * steps / best, "mean_neighbours": neighbours,
             "timings": dict(sim.timings)}
 
@@ -117,10 +117,11 @@ PEER_HAND_NUMBA = {8000: 2.16e6, 32768: 1.80e6, 125000: 1.84e6}
 def main(args) -> int:
     results = {}
     for workload in args.workload:
-        print(f"workload {workload}")
+        print(f"workload {workload}, backend {args.backend}")
         print(f"{'N':>8} {'threads':>7} {'Mpart-steps/s':>14} {'neighbours':>10} {'vs hand numba':>13}")
         for n in args.n:
-            r = results[workload, n] = measure(n, args.steps, args.threads, args.repeat, workload=workload)
+            r = results[workload, n] = measure(n, args.steps, args.threads, args.repeat, workload=workload,
+                                               backend=args.backend)
             _report(r, workload, args)
     for other, what in (("fluid-thermal", "thermal"), ("fluid-container", "a container of faces")):
         if ("fluid", args.n[-1]) in results and (other, args.n[-1]) in results:

@@ -221,6 +221,7 @@ def parser():
     b.add_argument("--steps", type=at_least(1), default=200)
     b.add_argument("--threads", type=at_least(0), default=0, help="0: all cores")
     b.add_argument("--repeat", type=at_least(1), default=2, help="timed passes; the best is reported")
+    b.add_argument("--backend", default="single-scope", choices=["single-scope", "multi-scope"])
     b.add_argument("--workload", nargs="+", default=["fluid-box"], choices=["fluid-box", "fluid", "fluid-thermal", "fluid-container"],
                    help="fluid-box: the yardstick; fluid: repulsion + attraction + viscosity (two phases); "
                         "fluid-thermal: fluid plus thermal; fluid-container: fluid in a box of about 2,000 faces")
