@@ -2,8 +2,11 @@
 import math
 
 import numpy as np
+import pytest
 
 from conftest import scene
+
+pytestmark = pytest.mark.usefixtures("backend")  # every test on every backend (conftest.py)
 
 K, M1, M2, REST = 100.0, 1.0, 2.0, 0.8
 MU = M1 * M2 / (M1 + M2)

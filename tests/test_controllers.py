@@ -12,6 +12,8 @@ from fisxkit.scene.schema import validate
 from fisxkit.signal import parse
 from fisxkit.simulation import from_text
 
+pytestmark = pytest.mark.usefixtures("backend")  # every test on every backend (conftest.py)
+
 STREAM = """
     scene: {{name: stream, seed: {seed}}}
     time: {{frames: {frames}, frame_time: 0.01}}

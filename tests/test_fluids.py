@@ -9,6 +9,8 @@ import pytest
 import fisxkit
 from conftest import scene
 
+pytestmark = pytest.mark.usefixtures("backend")  # every test on every backend (conftest.py)
+
 ROOT = Path(__file__).resolve().parents[1]
 
 

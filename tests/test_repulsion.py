@@ -4,6 +4,8 @@ import pytest
 
 from conftest import scene
 
+pytestmark = pytest.mark.usefixtures("backend")  # every test on every backend (conftest.py)
+
 
 def collision(e, dt=2e-5):
     return scene(f"""

@@ -7,6 +7,8 @@ import pytest
 from conftest import scene
 from fisxkit_plugins.kernels import shadows as sh
 
+pytestmark = pytest.mark.usefixtures("backend")  # every test on every backend (conftest.py)
+
 RNG = np.random.default_rng(2024)
 
 

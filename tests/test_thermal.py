@@ -6,6 +6,8 @@ import pytest
 
 from conftest import scene
 
+pytestmark = pytest.mark.usefixtures("backend")  # every test on every backend (conftest.py)
+
 CLOUD = """
 scene: {name: heat, seed: 11}
 integrator: {step: fixed, dt: 1.0e-3}
