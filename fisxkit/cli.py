@@ -22,12 +22,17 @@ def _cmd_run(args):
     frames = args.frames if args.frames is not None else sim.config.time["frames"]
     runner = Runner(sim, args.out)
     runner.prepare(resume=args.resume, overwrite=args.overwrite)
+    lead = sim.comm.rank == 0  # under MPI the first process speaks for all
     if sim.state.frame >= frames:
         runner.release()
-        print(f"{args.scene}: already at frame {sim.state.frame} of {frames}; nothing to do")
+        if lead:
+            print(f"{args.scene}: already at frame {sim.state.frame} of {frames}; nothing to do")
         return 0
-    runner.progress = Progress(frames, sim.state.frame)
-    print(runner.run(frames))
+    if lead:
+        runner.progress = Progress(frames, sim.state.frame)
+    text = runner.run(frames)
+    if lead:
+        print(text)
     return 0
 
 
@@ -262,27 +267,45 @@ def parser():
 
 
 def main(argv=None) -> int:
+    """Run a command; exit code 0, 2 (bad input) or 1 (simulation failure). Under MPI every
+    process runs it, the first alone prints errors, and an error that is not every process's
+    (or an interruption) stops them all, so none is left waiting."""
+    from .comm import launched_ranks, world
     from .interrupts import install
     args = parser().parse_args(argv)
     install()
+    ranks = world() if launched_ranks() > 1 and args.command == "run" else None
+    quiet = ranks is not None and ranks.rank > 0
+
+    def say(*lines):
+        if not quiet:
+            for line in lines:
+                print(line, file=sys.stderr)
     try:
         return args.fn(args)
     except SceneError as exc:
         n = len(exc.problems)
-        print(f"error: {n} problem{'s' * (n != 1)} in the scene:", file=sys.stderr)
-        for problem in exc.problems:
-            print(f"  {problem}", file=sys.stderr)
+        say(f"error: {n} problem{'s' * (n != 1)} in the scene:", *(f"  {p}" for p in exc.problems))
         return 2
     except FisxError as exc:
         kind = "simulation failed" if isinstance(exc, SimulationFailure) else "error"  # e.g. no GL to render
-        print(f"{kind}: {exc}", file=sys.stderr)
+        say(f"{kind}: {exc}")
         return exc.exit_code
     except BrokenPipeError:  # output piped into a reader that stopped (head)
         sys.stderr.close()
         return 0
     except (OSError, ValueError) as exc:  # e.g. a missing checkpoint, an output folder that cannot be written
-        print(f"error: {exc}", file=sys.stderr)
+        say(f"error: {exc}")
         return 2
     except KeyboardInterrupt as exc:
-        print(str(exc) or "interrupted", file=sys.stderr)
-        return getattr(exc, "exit_code", 130)
+        say(str(exc) or "interrupted")
+        code = getattr(exc, "exit_code", 130)
+        if ranks is not None:
+            ranks.abort(code)  # the others may be waiting in an exchange
+        return code
+    except Exception:
+        if ranks is None:
+            raise
+        import traceback
+        traceback.print_exc()
+        ranks.abort(1)

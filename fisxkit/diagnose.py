@@ -6,7 +6,7 @@ from dataclasses import replace
 import numpy as np
 
 
-def forces_by_dynamic(sim) -> dict:
+def forces_by_dynamic(sim, state=None) -> dict:
     """Force on every particle from each declared dynamic alone (with the scene's faces and
     cylinders for those that act through shadows), for the current state, each evaluated by
     a backend of the run's kind in this process (``backend.alone``)."""
@@ -17,7 +17,7 @@ def forces_by_dynamic(sim) -> dict:
             continue
         # a dynamic that acts through shadows is evaluated with the geometry it acts through
         model = replace(sim.model, dynamics=(dyn, *(shadows if dyn.spec.shadows else ())))
-        state = sim.state.copy()
-        sim.backend.alone(model, state).forces(state)
-        out[dyn.spec.name] = np.array(state.force)
+        alone = (state if state is not None else sim.state).copy()
+        sim.backend.alone(model, alone).forces(alone)
+        out[dyn.spec.name] = np.array(alone.force)
     return out

@@ -17,10 +17,11 @@ class Progress:
             self.every = 1.0
         self.last = time.monotonic()
 
-    def update(self, sim, frames, wall, steps):
+    def update(self, sim, frames, wall, steps, particles=None):
         s = sim.state
         rate = steps / wall if wall > 0 else 0.0
-        info = f"t={s.time:.4g}s steps/s={rate:,.0f} particles={s.n} dt={sim.last_dt:.3g} ({sim.stepper.limit})"
+        n = s.n if particles is None else particles
+        info = f"t={s.time:.4g}s steps/s={rate:,.0f} particles={n} dt={sim.last_dt:.3g} ({sim.stepper.limit})"
         self.last = time.monotonic()
         if self.bar is not None:
             self.bar.update(1)

@@ -10,6 +10,10 @@ Layout of the output folder::
     failure.npz, failure.vtp     only after a failure: the last good state
     render/frame_NNNNN.png       with a render section: pictures (fisxkit/render), and its movie
     surface/frame_NNNNN.vtp      with render surface: the extracted fluid surfaces, surface/series.pvd
+
+Under MPI every rank runs the scene; at each frame the whole state is gathered on the first
+rank, which alone writes the folder (it alone holds the lock). An error there stops every
+rank with the same message.
 """
 from __future__ import annotations
 
@@ -25,7 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import SimulationFailure
+from .errors import FisxError, SimulationFailure
 from .output.checkpoint import restore, write_checkpoint
 from .output.folder import claim
 from .output.vtp import atomic_write_text, write_pvd, write_vtp
@@ -54,6 +58,9 @@ class Runner:
         self.start_step = 0
         self.render = None  # the scene's render section at work (fisxkit/render), if it has one
         self.claim = None  # the output folder's lock, from prepare() to the end of run()
+        self.comm = sim.comm
+        self.lead = self.comm.rank == 0  # the process that writes the folder
+        self.whole = None  # the whole state at the last frame (on the lead process)
 
     # -- diagnostics ---------------------------------------------------------------
     def columns(self):
@@ -63,11 +70,11 @@ class Runner:
 
     def row(self, wall):
         """This frame's diagnostics, formatted (floats round-trip exactly)."""
-        sim, s = self.sim, self.sim.state
+        sim, s = self.sim, self.whole
         speed = np.linalg.norm(s.velocity, axis=1)
         lo, hi = sim.dt_range
         values = ([s.frame, s.time, wall, sim.steps_in_frame, lo if math.isfinite(lo) else 0.0, hi, s.n,
-                   sim.kinetic_energy()] + list(sim.potential_energies().values()) + list(sim.momentum()) +
+                   sim.kinetic_energy(s)] + list(sim.potential_energies(s).values()) + list(sim.momentum(s)) +
                   [float(speed.max()) if s.n else 0.0])
         return [f"{float(v):.17g}" if isinstance(v, (float, np.floating)) else str(v) for v in values]
 
@@ -81,7 +88,7 @@ class Runner:
     # -- frames ----------------------------------------------------------------------
     def _cells(self) -> dict:
         """Binders, cylinders and faces as index arrays for the .vtp writer."""
-        tables = self.sim.state.local_tables()
+        tables = self.whole.local_tables()
         out = {}
         for name, key, cols in (("binders", "binders", "ab"), ("cylinders", "cylinders", "ab"), ("faces", "faces", "abc")):
             if name in tables:
@@ -89,7 +96,7 @@ class Runner:
         return out
 
     def write_frame(self):
-        s = self.sim.state
+        s = self.whole
         cfg = self.sim.config.output
         if cfg["vtp"] and s.frame % cfg["every"] == 0:
             name = f"frames/frame_{s.frame:05d}.vtp"
@@ -104,14 +111,31 @@ class Runner:
         """Claim the output folder (fisxkit/output/folder.py: a lock, and a fresh run replaces
         only a run of the same scene unless ``overwrite``), then restore its checkpoint
         (``resume``) or write frame 0."""
-        self.claim = claim(self.out, self.sim.config, resume, overwrite)
         try:
+            self._agree(self._claim, resume, overwrite)
             self._prepare(resume)
         except BaseException:
             self.release()
             raise
 
-    def _prepare(self, resume):
+    def _agree(self, fn, *args):
+        """Run ``fn`` on the lead process; an error there is raised on every process."""
+        error = None
+        if self.lead:
+            try:
+                fn(*args)
+            except (FisxError, OSError, ValueError) as exc:
+                error = exc
+        if self.comm.size > 1:
+            shared = self.comm.bcast(None if error is None else (str(error), getattr(error, "exit_code", 2)))
+            if shared is not None and error is None:
+                error = FisxError(shared[0])
+                error.exit_code = shared[1]
+        if error is not None:
+            raise error
+
+    def _claim(self, resume, overwrite):
+        self.claim = claim(self.out, self.sim.config, resume, overwrite)
         ckpt = self.out / "checkpoint.npz"
         if resume and not ckpt.exists():
             raise FileNotFoundError(f"--resume: no checkpoint at {ckpt}")
@@ -121,21 +145,27 @@ class Runner:
         if not resume:
             self.record("starting", "", 0.0, 0)  # the folder names its scene before anything else is written
         (self.out / "frames").mkdir(parents=True, exist_ok=True)
-        if resume:
-            meta = restore(self.sim, ckpt)
-            if meta.get("scene_hash") != self.sim.config.text_hash:
-                print(f"warning: {self.sim.config.file} changed since the checkpoint was written", file=sys.stderr)
-            self._reload_history(meta["frame"])
-        else:
+        if not resume:
             for stale in [*(self.out / "frames").glob("frame_*.vtp"), self.out / "failure.npz", self.out / "failure.vtp"]:
                 stale.unlink(missing_ok=True)  # a fresh run replaces an earlier run's files
+
+    def _prepare(self, resume):
+        if resume:  # every process reads the checkpoint
+            meta = restore(self.sim, self.out / "checkpoint.npz")
+            if self.lead:
+                if meta.get("scene_hash") != self.sim.config.text_hash:
+                    print(f"warning: {self.sim.config.file} changed since the checkpoint was written", file=sys.stderr)
+                self._reload_history(meta["frame"])
+        self.whole = self.sim.gathered()
+        if not resume and self.lead:
             self.rows = [self.row(0.0)]
             self.write_frame()
             self._write_diagnostics()
-            write_checkpoint(self.out / "checkpoint.npz", self.sim)
+            write_checkpoint(self.out / "checkpoint.npz", self.sim, state=self.whole)
         self.start_frame = self.sim.state.frame
         self.start_step = self.sim.state.step
-        self.record("running", "", 0.0, 0)
+        if self.lead:
+            self.record("running", "", 0.0, 0)
 
     def release(self):
         """Give up the output folder's lock (run() does at its end)."""
@@ -160,23 +190,28 @@ class Runner:
         status, message = "completed", ""
         t_start = time.perf_counter()
         steps0 = sim.state.step
+        progress = self.progress if self.lead else None
         try:
             while sim.state.frame < frames:
                 t0 = time.perf_counter()
-                sim.advance_frame(self.progress.step if self.progress else None)
+                sim.advance_frame(progress.step if progress else None)
                 t1 = time.perf_counter()
-                self.rows.append(self.row(t1 - t0))
-                self.write_frame()
-                self._write_diagnostics()
-                if sim.state.frame % cfg["checkpoint_every"] == 0 or sim.state.frame == frames:
-                    write_checkpoint(self.out / "checkpoint.npz", sim)
+                self.whole = sim.gathered()
+                if self.lead:
+                    self.rows.append(self.row(t1 - t0))
+                    self.write_frame()
+                    self._write_diagnostics()
+                    if sim.state.frame % cfg["checkpoint_every"] == 0 or sim.state.frame == frames:
+                        write_checkpoint(self.out / "checkpoint.npz", sim, state=self.whole)
                 sim.timings.tick("output (frames, diagnostics, checkpoint)", t1)
-                if self.progress:
-                    self.progress.update(sim, frames, time.perf_counter() - t_start, sim.state.step - steps0)
+                if progress:
+                    progress.update(sim, frames, time.perf_counter() - t_start, sim.state.step - steps0, self.whole.n)
         except SimulationFailure as exc:
             status, message = "failed", str(exc)
-            write_checkpoint(self.out / "failure.npz", sim, {"failure": message})
-            write_vtp(self.out / "failure.vtp", sim.state, **self._cells())
+            self.whole = sim.gathered()  # every process failed here together: the last good state
+            if self.lead:
+                write_checkpoint(self.out / "failure.npz", sim, {"failure": message}, state=self.whole)
+                write_vtp(self.out / "failure.vtp", self.whole, **self._cells())
             raise
         except KeyboardInterrupt as exc:
             status, message = "interrupted", f"{str(exc) or 'interrupted by the user'}; resume with --resume"
@@ -189,10 +224,13 @@ class Runner:
             status, message = "failed", f"{type(exc).__name__}: {exc}"
             raise
         finally:
-            if self.progress:
-                self.progress.close()
-            self.record(status, message, time.perf_counter() - t_start, sim.state.step - steps0)
+            if progress:
+                progress.close()
+            if self.lead:
+                self.record(status, message, time.perf_counter() - t_start, sim.state.step - steps0)
             self.release()
+        if not self.lead:
+            return ""
         return self.summary() + (f"\n{self.render.finish()}" if self.render else "")
 
     def record(self, status, message, wall, steps):
@@ -203,17 +241,18 @@ class Runner:
         plugins += [{"name": n, "kind": "controller", "distribution": sim.registry.get("controller", n).dist,
                      **({"state": ctl.state()} if hasattr(ctl, "state") else {})}
                     for (n, _), ctl in zip(sim.config.controllers, sim.controller_list)]
-        pps = sim.state.n * steps / wall if wall > 0 else 0.0
+        n = self.whole.n if self.whole is not None else sim.state.n
+        pps = n * steps / wall if wall > 0 else 0.0
         record = {
             "scene": sim.config.scene["name"], "scene_file": str(sim.config.file),
             "scene_hash": sim.config.text_hash, "status": status, "message": message,
             "fisxkit": _version("fisxkit"), "python": platform.python_version(), "platform": platform.platform(),
             "dependencies": deps, "plugins": plugins, "backend": sim.config.backend["type"],
-            "threads": sim.backend.threads,
+            "threads": sim.backend.threads, "processes": self.comm.size, "decomposition": sim.backend.describe(),
             "totals": {"frames": sim.state.frame, "frames_this_run": sim.state.frame - self.start_frame,
                        "steps": sim.state.step, "steps_this_run": steps, "time": sim.state.time,
-                       "particles": sim.state.n, "wall_seconds": wall, "particle_steps_per_second": pps},
-            "particles": {"now": sim.state.n, "next_id": int(sim.state.next_id), **sim.ctx.ledger},
+                       "particles": n, "wall_seconds": wall, "particle_steps_per_second": pps},
+            "particles": {"now": n, "next_id": int(sim.state.next_id), **sim.ctx.ledger},
             "integrator": sim.config.integrator["method"], "step_controller": sim.config.integrator["step"],
             "steps_limited_by": dict(sim.stepper.counts),
             "timings": {k: {"seconds": v, "ms_per_step": 1e3 * v / steps if steps else None}
@@ -223,11 +262,11 @@ class Runner:
 
     def summary(self) -> str:
         sim = self.sim
-        s = sim.state
+        s = self.whole
         lines = [f"{sim.config.scene['name']}: {s.frame} frames, t = {s.time:.6g} s, {s.step} steps, "
-                 f"{s.n} particles -> {self.out}"]
-        lines.append(f"  kinetic energy {sim.kinetic_energy():.6g} J, momentum "
-                     f"({', '.join(f'{p:.4g}' for p in sim.momentum())}) kg m/s")
+                 f"{s.n} particles -> {self.out}" + (f" ({self.comm.size} processes)" if self.comm.size > 1 else "")]
+        lines.append(f"  kinetic energy {sim.kinetic_energy(s):.6g} J, momentum "
+                     f"({', '.join(f'{p:.4g}' for p in sim.momentum(s))}) kg m/s")
         for index, path in enumerate(sim.model.node_paths):
             mine = s.node == index
             if not mine.any() or (s.fixed[mine].all() and "temperature" not in s.arrays):

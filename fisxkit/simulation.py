@@ -29,11 +29,12 @@ import numpy as np
 
 from . import integrate
 from .build import build
-from .errors import SimulationFailure
+from .comm import world
+from .errors import PluginError, SimulationFailure
 from .registry import load, registry as default_registry
 from .scene import schema
 from .scene.bounds import MAX_STEPS_PER_FRAME
-from .state import PARTICLE_COLUMNS
+from .state import PARTICLE_COLUMNS, State
 from .stepping import make_step_controller
 
 POINTS = ("start-of-step", "after-forces", "before-drift", "end-of-step", "end-of-frame")
@@ -79,6 +80,21 @@ class Context:
     def fields(self) -> dict:
         """Default value of every plugin field for each material: {material: {field: value}}."""
         return self._sim.model.material_fields
+
+    def reduce(self, value, op="sum"):
+        """``value`` summed (``op`` "sum"), or its maximum ("max") or minimum ("min"), over the
+        processes of the run: the identity on one process. Every process must call it at the
+        same point (controllers run the same code on every rank, so they do)."""
+        return getattr(self._sim.comm, op)(value)
+
+    def gather_rows(self, rows, names) -> dict:
+        """The fields ``names`` at ``rows`` of this process, joined over all processes and
+        sorted by id (on every process)."""
+        s = self.state
+        parts = self._sim.comm.allgather({k: s.arrays[k][rows] for k in set(names) | {"id"}})
+        joined = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
+        order = np.argsort(joined["id"], kind="stable")
+        return {k: v[order] for k, v in joined.items()}
 
     def rng_for(self, *key) -> np.random.Generator:
         """A generator that depends only on the scene's seed and ``key`` (e.g. a controller's
@@ -126,10 +142,14 @@ class Simulation:
     def __init__(self, config, registry=None):
         self.registry = registry or default_registry()
         self.config = config
+        self.comm = world()
+        if self.comm.size > 1 and config.backend["type"] == "single-scope":
+            raise PluginError(f"{config.file}: backend single-scope runs in one process, and this run has "
+                              f"{self.comm.size} (mpiexec -n {self.comm.size}); declare backend: {{type: multi-scope}}")
         self.model, self.state = build(config, self.registry)
         bspec = self.registry.get("backend", config.backend["type"])
         self.backend = load(bspec.kernel, bspec)(self.model, self.state, config.backend)
-        self.stepper = make_step_controller(config.integrator, config.time["frame_time"], self.model)
+        self.stepper = make_step_controller(config.integrator, config.time["frame_time"], self.model, self.comm)
         if hasattr(self.stepper, "proximity"):  # the cfl controller's contact limit
             self.stepper.proximity = self.backend.near
         self.timings = self.backend.timings  # one table for the whole step
@@ -177,6 +197,8 @@ class Simulation:
         first = self.substeps[0] * dt
         kick = 0.5 * first if self.verlet else dt
         bad, worst = integrate.check_step(s.position, s.velocity, s.force, s.inv_mass, s.radius, first, kick)
+        if self.comm.size > 1:
+            bad, worst = self.comm.sum(bad), self.comm.max(worst)
         if bad or worst > self.max_move:
             self._fail(first, bad, kick)
         self.ctx.dt = dt
@@ -279,22 +301,26 @@ class Simulation:
         full["inv_mass"] = 1.0 / full["mass"]
         if self._open and self._unkicked is None:
             self._unkicked = s.next_id
+        self.ctx.ledger["emitted"] += k
+        self.ctx.ledger["emitted_mass"] += float(np.sum(full["mass"]))
+        if self.comm.rank:  # every rank makes the same particles; the first adds them, the decomposition moves them
+            s.next_id += k
+            return np.zeros(0, np.int64)
         idx = s.append(full)
         self.particles_changed()
-        self.ctx.ledger["emitted"] += k
-        self.ctx.ledger["emitted_mass"] += float(np.sum(s.mass[idx]))
         return idx
 
     def remove_particles(self, drop) -> int:
         s = self.state
         drop = np.asarray(drop, bool)
-        if not drop.any():
-            return 0
         if (drop & ~self.ctx.removable()).any():
             raise ValueError("only free particles that no binder, face or cylinder uses can be removed")
         count, mass = int(drop.sum()), float(np.sum(s.mass[drop]))
-        s.remove(drop)
-        self.particles_changed()
+        if drop.any():
+            s.remove(drop)
+            self.particles_changed()
+        if self.comm.size > 1:
+            count, mass = int(self.comm.sum(count)), float(self.comm.sum(mass))
         self.ctx.ledger["removed"] += count
         self.ctx.ledger["removed_mass"] += mass
         return count
@@ -320,22 +346,46 @@ class Simulation:
     def velocities(self):
         return self.state.velocity
 
-    def kinetic_energy(self) -> float:
+    def gathered(self):
+        """The whole state, rows in increasing id, on the first process (None on the others);
+        on one process, the state itself. Every process must call it (under MPI it gathers)."""
         s = self.state
-        return float(0.5 * np.sum(s.mass[~s.fixed] * np.sum(s.velocity[~s.fixed] ** 2, axis=1)))
+        if self.comm.size == 1 or s.replicated:
+            return s if self.comm.rank == 0 else None
+        parts = {k: self.comm.gatherv(v) for k, v in s.arrays.items()}
+        if self.comm.rank:
+            return None
+        from .state import CORE_FIELDS
+        core = {f.name for f in CORE_FIELDS}
+        whole = State(0, tuple(f for f in s.specs.values() if f.name not in core), s.tables)
+        order = np.argsort(parts["id"], kind="stable")
+        whole.put({k: v[order] for k, v in parts.items()})
+        whole.time, whole.step, whole.frame, whole.next_id = s.time, s.step, s.frame, s.next_id
+        return whole
 
-    def momentum(self) -> np.ndarray:
-        s = self.state
+    def kinetic_energy(self, state=None) -> float:
+        """Of the free particles (of ``state``, default all of the run's, over every process)."""
+        s = state if state is not None else self.state
+        value = float(0.5 * np.sum(s.mass[~s.fixed] * np.sum(s.velocity[~s.fixed] ** 2, axis=1)))
+        return value if state is not None or self.comm.size == 1 else self.comm.sum(value)
+
+    def momentum(self, state=None) -> np.ndarray:
+        s = state if state is not None else self.state
         free = ~s.fixed
-        return (s.mass[free, None] * s.velocity[free]).sum(axis=0)
+        value = (s.mass[free, None] * s.velocity[free]).sum(axis=0)
+        return value if state is not None or self.comm.size == 1 else self.comm.sum(value)
 
-    def potential_energies(self) -> dict:
-        """Potential energy of every dynamic that defines one (e.g. binders, gravity)."""
+    def potential_energies(self, state=None) -> dict:
+        """Potential energy of every dynamic that defines one (e.g. binders, gravity), of
+        ``state`` (default the run's; under MPI gathered on the first process, None elsewhere)."""
+        s = state if state is not None else self.gathered()
+        if s is None:
+            return None
         out = {}
         for d in self.model.dynamics:
             fn = getattr(d.module, "potential_energy", None)
             if fn is not None:
-                out[d.spec.name] = fn(self.state, d.constants, self.state.local_tables())
+                out[d.spec.name] = fn(s, d.constants, s.local_tables())
         return out
 
     def save(self, path):
@@ -348,7 +398,12 @@ class Simulation:
 
     # -- failure --------------------------------------------------------------------
     def _fail(self, dt, bad, kick):
-        s = self.state
+        """Stop the run: every process raises the same message, made from the whole state."""
+        s = self.gathered()
+        text = self._failure_text(s, dt, bad, kick) if s is not None else None
+        raise SimulationFailure(self.comm.bcast(text))
+
+    def _failure_text(self, s, dt, bad, kick):
         ratio = integrate.move_ratio(s.position, s.velocity, s.force, s.inv_mass, s.radius, dt, kick)
         finite = np.isfinite(s.position).all(axis=1) & np.isfinite(s.velocity).all(axis=1) & \
             np.isfinite(s.force).all(axis=1)
@@ -360,25 +415,26 @@ class Simulation:
             idx = idx[np.argsort(-ratio[idx], kind="stable")]
             what = (f"a step of {dt:.3g} s would move a particle {ratio[idx[0]]:.3g} of its radii "
                     f"(limit integrator.max_move = {self.max_move:g})")
-        raise SimulationFailure(self._message(what, idx))
+        return self._message(what, idx, state=s)
 
-    def _message(self, what, idx, advice="Reduce integrator.dt or use a smaller step controller scale."):
-        s = self.state
+    def _message(self, what, idx, advice="Reduce integrator.dt or use a smaller step controller scale.", state=None):
+        s = state if state is not None else self.state
         text = f"step {s.step} (t = {s.time:.6g} s, frame {s.frame}): {what}"
         if idx is not None and len(idx):
             ids = s.id[idx[:5]]
             text += f"; particle ids {', '.join(map(str, ids))}"
             if len(idx) > 5:
                 text += f" and {len(idx) - 5} more"
-            dyn = self.blame(idx[:5])
+            dyn = self.blame(idx[:5], s)
             text += f"; dynamic {dyn}" if dyn else "; no force acts on them: their velocity alone is too large"
         return f"{text}. {advice}"
 
-    def blame(self, idx) -> str:
-        """The dynamic whose force on particles ``idx`` is non-finite or largest."""
+    def blame(self, idx, state=None) -> str:
+        """The dynamic whose force on particles ``idx`` (rows of ``state``, default the run's)
+        is non-finite or largest."""
         from .diagnose import forces_by_dynamic
         worst, name = -1.0, ""
-        for dyn, force in forces_by_dynamic(self).items():
+        for dyn, force in forces_by_dynamic(self, state).items():
             f = force[idx]
             mag = math.inf if not np.isfinite(f).all() else float(np.abs(f).max(initial=0.0))
             if mag > worst:

@@ -41,6 +41,7 @@ class State:
         self.specs = {f.name: f for f in CORE_FIELDS + tuple(extra_fields)}
         self.tables = tables or {}  # table -> {column: array}; PARTICLE_COLUMNS hold ids
         self.generation = 0
+        self.replicated = True  # every process holds all of it (one process; or built, restored): a decomposition cuts it
         self._lookup = None  # (generation, sorted ids, their rows)
         self._local = None  # (generation, tables with rows for ids)
         self._store: dict[str, np.ndarray] = {}
@@ -131,13 +132,41 @@ class State:
         self.resize(m)
         return remap
 
+    def take(self, rows) -> dict:
+        """Copies of every field's values at ``rows`` (to send them elsewhere)."""
+        return {k: a[rows] for k, a in self.arrays.items()}
+
+    def put(self, values: dict) -> np.ndarray:
+        """Append particles with all their fields, ids included (received from another
+        process); returns their rows."""
+        k = len(values["id"])
+        start = self.n
+        self.resize(start + k)
+        for name, arr in self.arrays.items():
+            arr[start:] = values[name]
+        return np.arange(start, start + k)
+
+    def extended(self, extra: int) -> dict:
+        """Views of every field over the rows and ``extra`` rows after them (ghost copies of
+        other processes' particles, kept past the end; anything appended overwrites them)."""
+        n = self.n
+        if n + extra > self.capacity:
+            room = max(n + extra, 2 * self.capacity, 64)
+            for k, a in self._store.items():
+                grown = np.zeros((room,) + a.shape[1:], a.dtype)
+                grown[:n] = a[:n]
+                self._store[k] = grown
+                self.arrays[k] = grown[:n]
+            self.changed()
+        return {k: a[:n + extra] for k, a in self._store.items()}
+
     def copy(self) -> "State":
         other = State.__new__(State)
         other.specs = dict(self.specs)
         other._store = {k: v.copy() for k, v in self.arrays.items()}
         other.arrays = dict(other._store)
         other.tables = {t: {c: v.copy() for c, v in cols.items()} for t, cols in self.tables.items()}
-        other.generation, other._lookup, other._local = 0, None, None
+        other.generation, other._lookup, other._local, other.replicated = 0, None, None, True
         other.time, other.step, other.frame, other.next_id = self.time, self.step, self.frame, self.next_id
         return other
 

@@ -34,18 +34,22 @@ class Fisx:
     name = "fisx"
     limit = "fisx"
 
-    def __init__(self, scale, dt_max, dt_min):
+    def __init__(self, scale, dt_max, dt_min, comm=None):
         self.scale, self.dt_max, self.dt_min = scale, dt_max, dt_min
+        self.comm = comm
         self.counts = {}
 
     def choose(self, state, remaining):
         free = ~state.fixed
-        if not free.any():
+        v, f = state.velocity[free], state.force[free]
+        hi = np.concatenate([v.max(axis=0), f.max(axis=0)]) if free.any() else np.full(6, -np.inf)
+        lo = np.concatenate([v.min(axis=0), f.min(axis=0)]) if free.any() else np.full(6, np.inf)
+        if self.comm is not None and self.comm.size > 1:  # the spread over every process's particles
+            hi, lo = self.comm.max(hi), self.comm.min(lo)
+        if not np.all(np.isfinite(hi)):
             return min(self.dt_max, remaining)
-        v = state.velocity[free]
-        f = state.force[free]
-        spread_v = float(np.linalg.norm(v.max(axis=0) - v.min(axis=0)))
-        spread_f = float(np.linalg.norm(f.max(axis=0) - f.min(axis=0)))
+        spread_v = float(np.linalg.norm(hi[:3] - lo[:3]))
+        spread_f = float(np.linalg.norm(hi[3:] - lo[3:]))
         dt = self.dt_max
         for spread in (spread_v, spread_f):
             if spread > 0.0:
@@ -68,9 +72,9 @@ class CFL:
 
     name = "cfl"
 
-    def __init__(self, safety, dt_max, dt_min, model, criteria=None):
+    def __init__(self, safety, dt_max, dt_min, model, criteria=None, comm=None):
         self.safety, self.dt_max, self.dt_min = safety, dt_max, dt_min
-        self.model = model
+        self.model, self.comm = model, comm
         self.only = set(criteria) if criteria else None
         self.counts: dict[str, int] = {}
         self.limit = ""
@@ -100,6 +104,12 @@ class CFL:
                 out[name] = min(out.get(name, math.inf), value)
         if self.only is not None:
             out = {k: v for k, v in out.items() if k in self.only}
+        if self.comm is not None and self.comm.size > 1:  # each limit's minimum over every process
+            merged = {}
+            for part in self.comm.allgather(out):
+                for k, v in part.items():
+                    merged[k] = min(merged.get(k, math.inf), v)
+            out = dict(sorted(merged.items()))
         return out
 
     def choose(self, state, remaining):
@@ -122,9 +132,11 @@ CRITERIA = ("speed", "force", "contact", "binder", "viscous", "damping", "therma
 SKIN = 1.5
 
 
-def make_step_controller(integrator: dict, frame_time: float, model=None):
+def make_step_controller(integrator: dict, frame_time: float, model=None, comm=None):
+    """The scene's step controller; ``comm``: the run's processes, over which the adaptive ones
+    take their spreads and minima (every process takes the same step)."""
     if integrator["step"] == "fisx":
-        return Fisx(integrator["scale"], integrator["dt"], integrator["dt_min"])
+        return Fisx(integrator["scale"], integrator["dt"], integrator["dt_min"], comm)
     if integrator["step"] == "cfl":
-        return CFL(integrator["safety"], integrator["dt"], integrator["dt_min"], model, integrator["criteria"])
+        return CFL(integrator["safety"], integrator["dt"], integrator["dt_min"], model, integrator["criteria"], comm)
     return Fixed(integrator["dt"], frame_time)

@@ -9,6 +9,7 @@ from numba.core.errors import NumbaError
 import numpy as np
 
 from .. import fusion
+from ..comm import local_ranks
 from ..errors import PluginError
 from ..state import PARTICLE_COLUMNS
 from ..timing import Timings
@@ -22,7 +23,8 @@ class SingleScope(Backend):
 
     def __init__(self, model, state, params):
         super().__init__(model, state, params)
-        threads = params.get("threads") or numba.config.NUMBA_NUM_THREADS
+        # 0: every core, shared among the run's processes on this machine
+        threads = params.get("threads") or max(numba.config.NUMBA_NUM_THREADS // local_ranks(), 1)
         numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
         self.threads = numba.get_num_threads()
         self.nchunks = max(8, self.threads)
@@ -137,11 +139,19 @@ class SingleScope(Backend):
             args = {}
             for a in t.reach_args:
                 if a[-2:] in ("_i", "_j"):
-                    args[a] = float(state.arrays[a[:-2]].max()) if state.n else 0.0
+                    args[a] = self.field_max(state, a[:-2])
                 else:
                     args[a] = t.bound.constants[a]
             r = max(r, float(t.bound.module.reach(**args)))
         return r
+
+    def field_max(self, state, name) -> float:
+        """The largest value of a particle field (0 without particles)."""
+        return float(state.arrays[name].max()) if state.n else 0.0
+
+    def bond_fields(self, state) -> dict:
+        """The arrays the bond loops read: every field over the rows ``self._bonds`` names."""
+        return state.arrays
 
     def forces(self, state):
         t0 = time.perf_counter()
@@ -187,7 +197,7 @@ class SingleScope(Backend):
             start, other, row = self._bonds[t.key]
             table = state.local_tables()[t.bound.spec.table]
             env = dict(n=n, bond_start=start, bond_other=other, bond_row=row, **self.params,
-                       **state.arrays, **{f"t_{c}": table[c] for c in table})
+                       **self.bond_fields(state), **{f"t_{c}": table[c] for c in table})
             self._call(f"bond{t.key}", env, [t])
             t0 = self.timings.tick(f"bonds ({t.bound.spec.name})", t0)
         if self.plan.bodies:

@@ -34,11 +34,16 @@ class Grid:
     dims: tuple
 
 
-def global_grid(pos, reach) -> Grid:
-    """Cells of at least ``reach`` over the particles' bounds (grown, as the single-scope cell
-    list does, until there are at most max(8 n, 27) cells), the origin snapped to whole cells."""
-    n = pos.shape[0]
-    lo, hi = _bounds(pos)
+def bounds(pos):
+    """(lowest, highest) coordinates of the particles ((inf, -inf) without any)."""
+    return _bounds(pos)
+
+
+def global_grid(lo, hi, n, reach) -> Grid:
+    """Cells of at least ``reach`` over the bounds ``lo``, ``hi`` of ``n`` particles (grown, as
+    the single-scope cell list does, until there are at most max(8 n, 27) cells), the origin
+    snapped to whole cells."""
+    lo, hi = np.asarray(lo, dtype=np.float64), np.asarray(hi, dtype=np.float64)
     extent = np.maximum(hi - lo, 1e-12)
     size = max(reach, 1e-12)
     cap = max(MAX_CELLS_PER_PARTICLE * n, 27)
@@ -59,9 +64,10 @@ def cache_bytes() -> int:
         return 1 << 20
 
 
-def tile_cells(grid: Grid, n: int, tiles=None, tile_size=None, cache=None, row_bytes=256) -> tuple:
+def tile_cells(grid: Grid, n: int, tiles=None, tile_size=None, cache=None, row_bytes=256, at_least=1) -> tuple:
     """Cells per tile edge: from a tile count per axis, a tile edge in metres, or automatic: a
-    tile's particles about fill ``cache`` bytes at ``row_bytes`` a row."""
+    tile's particles about fill ``cache`` bytes at ``row_bytes`` a row, in at least
+    ``at_least`` tiles (one per rank) where the grid has that many cells."""
     dims = np.asarray(grid.dims)
     if tiles is not None:
         k = np.ceil(dims / np.asarray(tiles)).astype(np.int64)
@@ -70,7 +76,15 @@ def tile_cells(grid: Grid, n: int, tiles=None, tile_size=None, cache=None, row_b
     else:
         per_cell = max(n / float(np.prod(dims)), 1e-9)
         k = np.full(3, max(int(round((cache / row_bytes / per_cell) ** (1 / 3))), 1))
+        k = np.clip(k, 1, dims)
+        while np.prod(-(-dims // k)) < at_least and k.max() > 1:
+            k[np.argmax(k)] -= 1  # more tiles, so every rank has some
     return tuple(int(v) for v in np.clip(k, 1, dims))
+
+
+def tile_counts(dims, k) -> tuple:
+    """Tiles along each axis."""
+    return tuple(-(-int(d) // int(c)) for d, c in zip(dims, k))
 
 
 @njit(parallel=True, cache=True)
@@ -102,8 +116,9 @@ def _axis_options(c, k, a, count, out):
 
 
 @njit(cache=True)
-def _layout(cxyz, kx, ky, kz, gx, gy, gz):
-    """Tiles, their local grids and the owned and halo rows of every particle."""
+def _layout(cxyz, kx, ky, kz, gx, gy, gz, mine):
+    """Tiles, their local grids and the owned and halo rows of every particle, for the tiles
+    where ``mine`` is true (the others, another rank's, get no cells and no rows)."""
     n = cxyz.shape[0]
     tx, ty, tz = (gx + kx - 1) // kx, (gy + ky - 1) // ky, (gz + kz - 1) // kz
     ntiles = tx * ty * tz
@@ -119,10 +134,12 @@ def _layout(cxyz, kx, ky, kz, gx, gy, gz):
         tile_block[t, 0], tile_block[t, 1] = a * kx, a * kx + sx
         tile_block[t, 2], tile_block[t, 3] = b * ky, b * ky + sy
         tile_block[t, 4], tile_block[t, 5] = c * kz, c * kz + sz
-        tile_cell[t + 1] = tile_cell[t] + (sx + 2) * (sy + 2) * (sz + 2)
+        tile_cell[t + 1] = tile_cell[t] + ((sx + 2) * (sy + 2) * (sz + 2) if mine[t] else 0)
     owned = np.zeros(ntiles, np.int64)
     for p in range(n):
-        owned[cxyz[p, 0] // kx + tx * (cxyz[p, 1] // ky + ty * (cxyz[p, 2] // kz))] += 1
+        t = cxyz[p, 0] // kx + tx * (cxyz[p, 1] // ky + ty * (cxyz[p, 2] // kz))
+        if mine[t]:
+            owned[t] += 1
     ncell = tile_cell[ntiles]
     keys = np.zeros(2 * ncell + 1, np.int64)  # per tile: owned rows by local cell, then halo rows by local cell
     copies = np.zeros(n + 1, np.int64)
@@ -151,8 +168,8 @@ def _layout(cxyz, kx, ky, kz, gx, gy, gz):
                     for ix in range(mx):
                         t = ox[ix, 0] + tx * (oy[iy, 0] + ty * oz[iz, 0])
                         halo = ix > 0 or iy > 0 or iz > 0
-                        if halo and owned[t] == 0:
-                            continue  # a tile with no particles of its own needs no halo
+                        if owned[t] == 0:
+                            continue  # another rank's tile, or one with no particles: no copies
                         lc = ox[ix, 1] + tile_dims[t, 0] * (oy[iy, 1] + tile_dims[t, 1] * oz[iz, 1])
                         key = 2 * tile_cell[t] + (tile_cell[t + 1] - tile_cell[t] if halo else 0) + lc
                         if sweep == 0:
@@ -286,9 +303,9 @@ def _with_far(copies, copy_rows, far_src, base, n):
 
 
 @njit(cache=True)
-def _cell_lists(ptr, items, gstart, gitems, tile_block, tile_cell, tile_org, tile_dims, gx, gy, count):
-    """Per local cell of every tile (owned cells only), the tile's items binned there, as
-    indices into the tiles' item list: (start over all local cells + 1, items)."""
+def _cell_lists(ptr, items, gstart, gitems, tile_block, tile_cell, tile_org, tile_dims, tile_owned, gx, gy, count):
+    """Per local cell of every tile with particles (owned cells only), the tile's items binned
+    there, as indices into the tiles' item list: (start over all local cells + 1, items)."""
     ntiles = tile_block.shape[0]
     ncell = tile_cell[ntiles]
     start = np.zeros(ncell + 1, np.int64)
@@ -300,6 +317,8 @@ def _cell_lists(ptr, items, gstart, gitems, tile_block, tile_cell, tile_org, til
             out = np.empty(start[ncell], np.int64)
             cursor = start[:-1].copy()
         for t in range(ntiles):
+            if tile_owned[t] == 0:
+                continue  # no cells (another rank's tile) or nothing to list
             for e in range(ptr[t], ptr[t + 1]):
                 local[items[e]] = e
             for z in range(tile_block[t, 4], tile_block[t, 5]):
@@ -353,7 +372,7 @@ class Tiling:
     """The scopes of one force pass (see the module docstring); ``kernel_args`` are the
     arguments of the generated ``tiles_phase`` drivers."""
 
-    def __init__(self, pos, grid: Grid, k):
+    def __init__(self, pos, grid: Grid, k, mine=None):
         n = pos.shape[0]
         self.grid, self.k = grid, k
         gx, gy, gz = grid.dims
@@ -361,7 +380,8 @@ class Tiling:
         _cell_coords(pos, grid.origin[0], grid.origin[1], grid.origin[2], 1.0 / grid.size, gx, gy, gz, cxyz)
         (self.tile_row, self.tile_rows, self.tile_owned, self.tile_cell, self.tile_dims, self.tile_org,
          self.tile_block, self.src, self.scell, self.cell_lo, self.cell_hi, self.copy_start,
-         self.copy_rows) = _layout(cxyz, k[0], k[1], k[2], gx, gy, gz)
+         self.copy_rows) = _layout(cxyz, k[0], k[1], k[2], gx, gy, gz,
+                                   np.ones(int(np.prod(tile_counts(grid.dims, k))), np.bool_) if mine is None else mine)
         self.rows = len(self.src)
         self.tile_seg = np.zeros((len(self.tile_row), 2), np.int64)
         self.shadow = {}
@@ -382,7 +402,7 @@ class Tiling:
             gstart, gitems = _bin_boxes(ranges, gx, gy, gx * gy * gz)
             ptr, items = _tile_items(gstart, gitems, self.tile_block, self.tile_owned, gx, gy, len(cells))
             start, local = _cell_lists(ptr, items, gstart, gitems, self.tile_block, self.tile_cell, self.tile_org,
-                                       self.tile_dims, gx, gy, len(cells))
+                                       self.tile_dims, self.tile_owned, gx, gy, len(cells))
             parts[name] = (cells, ptr, items, lo, hi, ranges, start, local)
         fc = parts.get("fc")
         sc = parts.get("sc")

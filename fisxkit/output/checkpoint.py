@@ -38,9 +38,10 @@ def sorted_by_id(state):
     return arrays, tables
 
 
-def write_checkpoint(path, sim, extra=None):
+def write_checkpoint(path, sim, extra=None, state=None):
+    """Write ``state`` (default the simulation's; under MPI, the gathered whole) to ``path``."""
     path = Path(path)
-    s = sim.state
+    s = state if state is not None else sim.state
     rows, tables = sorted_by_id(s)
     meta = {"format": FORMAT, "time": s.time, "step": s.step, "frame": s.frame, "next_id": s.next_id,
             "scene_hash": sim.config.text_hash, "scene": sim.config.scene["name"], "ledger": sim.ctx.ledger,
@@ -140,6 +141,7 @@ def restore(sim, path):
     s.tables = {t: {c: arrays["id"][v] if c in INDEX_COLUMNS else v.copy() for c, v in cols.items()}
                 for t, cols in tables.items()}
     s.changed()
+    s.replicated = True  # every process read the whole file; a decomposition cuts it
     s.time, s.step, s.frame, s.next_id = float(meta["time"]), int(meta["step"]), int(meta["frame"]), int(meta["next_id"])
     sim.ctx.ledger.update(meta.get("ledger", {}))
     for i, (ctl, saved) in enumerate(zip(sim.controller_list, meta.get("controllers", []))):

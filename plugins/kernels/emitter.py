@@ -186,10 +186,9 @@ class Emitter:
         rng = ctx.rng_for(self.stream, k)
         speed = self.p["speed"](t_k)
         if self.p["shape"] == "node":
-            s = ctx.state
-            src = self.source(ctx)
-            pos = s.position[src] + self.spacing * self.axis
-            vel = s.velocity[src] + speed * self.axis
+            src = ctx.gather_rows(self.source(ctx), ("position", "velocity"))  # in id order, from every process
+            pos = src["position"] + self.spacing * self.axis
+            vel = src["velocity"] + speed * self.axis
         else:
             local = self.local
             if self.randomise:
@@ -219,7 +218,7 @@ class Emitter:
         due = self.due(now)
         limit = self.p["max_particles"]
         positions, velocities, temps = [], [], []
-        total = ctx.state.n
+        total = ctx.reduce(ctx.state.n)  # over every process of the run
         while self.done < due:
             k = self.done
             self.done += 1

@@ -83,8 +83,11 @@ class Impulse:
         return [int(ids[a]), int(ids[b]), int(ids[c])]
 
     def _frame_points(self, ctx):
+        """The frame particles' positions, wherever (on whichever process) they are."""
         s = ctx.state
-        return s.position[s.rows(self.frame_ids)]
+        rows = s.rows(self.frame_ids)
+        here = np.where((rows >= 0)[:, None], s.position[np.maximum(rows, 0)], 0.0) if s.n else np.zeros((3, 3))
+        return ctx.reduce(here)
 
     def current_direction(self, ctx):
         if self.frame_ids is None:
@@ -109,8 +112,8 @@ class Impulse:
         idx = idx[~s.fixed[idx]]
         d = self.p["distribute"]
         w = s.mass[idx] if d == "mass" else np.ones(len(idx)) if d == "equal" else s.arrays[d][idx]
-        total = w.sum()
-        if total == 0 or not len(idx):
+        total = ctx.reduce(float(w.sum()))  # the weights of every process's selected particles
+        if total == 0:
             return
         kick = j * self.current_direction(ctx)
         s.velocity[idx] += (w / total / s.mass[idx])[:, None] * kick
