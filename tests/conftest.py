@@ -24,6 +24,51 @@ dynamics: {gravity: {}}
 """
 
 
+# every kind of dynamic at once (fluid, heat, faces, cylinders and their pairs, binders, an
+# emitter and a sink): the decomposition tests run it on every backend and rank count
+MIXED = """
+scene: {name: mixed, seed: 5}
+time: {frames: 10, frame_time: 0.02}
+integrator: {step: fixed, dt: 2.5e-4}
+BACKEND
+materials:
+  water: {radius: 0.04, density: 1000, viscosity: 0.3, temperature: 330}
+  cloth: {radius: 0.03, density: 800, viscosity: 0.3, temperature: 290}
+  ground: {radius: 0.03, density: 2500, viscosity: 0.3, temperature: 290}
+nodes:
+  - {name: tray, kind: tray, material: ground, size: [1.6, 1.6, 0.5], spacing: 0.2}
+  - name: blanket
+    kind: blanket
+    material: cloth
+    size: [0.9, 0.9, 0]
+    spacing: 0.1
+    transform: {translate: [0, 0, 0.35]}
+    binders: {connect: edges, stiffness: 2000.0, damping: 0.5}
+  - name: rod
+    kind: chain
+    material: cloth
+    links: 6
+    spacing: 0.12
+    transform: {translate: [-0.36, 0.05, 0.45], rotate: [0, 0, 30]}
+    binders: {connect: edges, stiffness: 3000.0, damping: 0.5}
+  - {name: water, kind: block, material: water, size: [0.4, 0.4, 0.24], jitter: 0.002,
+     transform: {translate: [0.05, -0.05, 0.56]}}
+dynamics:
+  repulsion: {stiffness: 2.0e4, restitution: 0.3}
+  attraction: {range: 0.2, stiffness: 6.0, rest_density: 4.0}
+  viscosity: {}
+  thermal: {}
+  binders: {}
+  gravity: {}
+  face: {}
+  cylinder: {}
+  cylinder-cylinder: {}
+controllers:
+  - {type: emitter, material: water, nx: 3, ny: 3, rate: 150, speed: 1.5, position: [0.3, 0.3, 0.85]}
+  - {type: sink, min: [-0.8, -0.8, -0.2], max: [0.8, 0.8, 0.4], materials: [water]}
+"""
+
+
 @pytest.fixture(params=list(BACKENDS))
 def backend(request):
     """The backend the module's scenes run on (one test per backend)."""

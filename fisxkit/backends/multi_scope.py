@@ -15,6 +15,7 @@ count.
 """
 from __future__ import annotations
 
+import os
 import time
 
 import numpy as np
@@ -27,6 +28,9 @@ from .cells import vertex_lists
 from .single_scope import SingleScope, _bond_csr
 from .tiles import (Tiling, _cell_coords, add_copies, add_copies_scalar, bounds, cache_bytes, global_grid,
                     tile_cells, tile_counts)
+
+
+CHECK_SCOPES = bool(os.environ.get("FISXKIT_CHECK_SCOPES"))  # tests: every particle owned once, every pass
 
 
 class MultiScope(SingleScope):
@@ -104,8 +108,7 @@ class MultiScope(SingleScope):
                        self.comm.size > 1 else 1)
         fields, mine = state.arrays, None
         if self.comm.size > 1:
-            fields, mine = self._decompose(state, grid, k)
-            t0 = self.timings.tick("migration and ghosts", t0)
+            fields, mine, t0 = self._decompose(state, grid, k, t0)
         if not self.plan.phases:
             return t0
         kernels = self.kernels
@@ -132,15 +135,18 @@ class MultiScope(SingleScope):
             for o in outputs:
                 add = add_copies if o.shape else add_copies_scalar
                 add(tiling.copy_start, tiling.copy_rows, env[f"own_{o.name}"], fields[o.name])
-                if self.exchange is not None:
+            t0 = self.timings.tick(self.labels[phase], t0)
+            if self.exchange is not None:
+                for o in outputs:
                     self.exchange.add_back(fields[o.name])  # what the ghosts got, to their owners
                     self.exchange.refresh(fields[o.name])  # and the owners' sums back to the ghosts
-            t0 = self.timings.tick(self.labels[phase], t0)
+                t0 = self.timings.tick("halo exchange (accumulators)", t0)
         return t0
 
-    def _decompose(self, state, grid, k):
+    def _decompose(self, state, grid, k, t0):
         """Several ranks: the tiles' owners, migration, ghosts; the rows the kernels see are
-        this rank's followed by its ghosts (returned as views, with the mask of its tiles)."""
+        this rank's followed by its ghosts (returned as views, with the mask of its tiles and
+        the clock)."""
         comm = self.comm
         T = tile_counts(grid.dims, k)
         ntiles = int(np.prod(T))
@@ -152,20 +158,25 @@ class MultiScope(SingleScope):
         counts = np.bincount(tile, minlength=ntiles).astype(np.float64)
         counts = counts if getattr(state, "replicated", False) else comm.sum(counts)
         tile_rank = ranks.assign_tiles(counts, comm.size)
+        before = float(counts.sum())  # particles in all
         ranks.migrate(comm, state, tile_rank[tile])
+        if CHECK_SCOPES:
+            ranks.check_ownership(comm, state, before)
         owned = comm.allgather(state.n)
         mean = max(sum(owned) / comm.size, 1e-300)
         self.balance["passes"] += 1
         self.balance["imbalance_sum"] += max(owned) / mean
         self.balance["imbalance_max"] = max(self.balance["imbalance_max"], max(owned) / mean)
+        t0 = self.timings.tick("migration", t0)
         cxyz = self._cells(state.position, grid)
         for name in self.accumulators:
             state.arrays[name].fill(0.0)  # arrivals carry their sender's zeros; all rows start clean
         self.exchange, self._fields = ranks.ghosts(comm, state, cxyz, k, T, tile_rank)
+        t0 = self.timings.tick("halo exchange (ghosts)", t0)
         self._localise(state, self._fields)
         for name in self.accumulators:
             self._fields[name][state.n:] = 0.0
-        return self._fields, tile_rank == comm.rank
+        return self._fields, tile_rank == comm.rank, t0
 
     def _cells(self, pos, grid):
         out = np.empty((pos.shape[0], 3), np.int64)

@@ -114,6 +114,14 @@ def migrate(comm, state, dest):
         state.put(arrivals)
 
 
+def check_ownership(comm, state, expected):
+    """Every particle owned by exactly one rank (``expected`` of them in all), or an error."""
+    ids = np.concatenate(comm.allgather(state.id))
+    if len(ids) != expected or len(np.unique(ids)) != len(ids):
+        raise AssertionError(f"after migration the ranks own {len(ids)} particles ({len(np.unique(ids))} distinct), "
+                             f"expected {expected:g}")
+
+
 def ghosts(comm, state, cxyz, k, T, tile_rank):
     """Fill the ghost rows (distance, geometry, bond partners) after this rank's rows; returns
     the :class:`Exchange` and the extended views of every field."""
