@@ -93,7 +93,7 @@ def mean_neighbours(pos, h=2.0) -> float:
 def measure(n: int, steps: int = 200, threads: int = 0, repeat: int = 2, warmup: int = 10,
             workload: str = "fluid-box", backend: str = "single-scope") -> dict:
     sim = fluid_box(n, threads, workload, backend)
-    neighbours = mean_neighbours(sim.positions)
+    neighbours = mean_neighbours(sim.positions)  # before the first step: every process holds the whole box
     for _ in range(warmup):
         sim.step()
     sim.timings.clear()
@@ -103,7 +103,8 @@ def measure(n: int, steps: int = 200, threads: int = 0, repeat: int = 2, warmup:
         for _ in range(steps):
             sim.step()
         best = min(best, time.perf_counter() - t0)
-    N = sim.state.n
+    N = sim.comm.sum(sim.state.n)  # under mpiexec: over every rank
+    best = sim.comm.max(best)  # the slowest rank sets the pace
     return {"n": n, "particles": N, "steps": steps, "threads": sim.backend.threads, "backend": backend, "seconds": best,
             "particle_steps_per_second": N * steps / best, "mean_neighbours": neighbours,
             "timings": dict(sim.timings)}
@@ -115,25 +116,32 @@ PEER_HAND_NUMBA = {8000: 2.16e6, 32768: 1.80e6, 125000: 1.84e6}
 
 
 def main(args) -> int:
+    """Under mpiexec every rank runs the workloads (multi-scope) and the first prints."""
+    from .comm import world
+    say = print if world().rank == 0 else _silent
     results = {}
     for workload in args.workload:
-        print(f"workload {workload}, backend {args.backend}")
-        print(f"{'N':>8} {'threads':>7} {'Mpart-steps/s':>14} {'neighbours':>10} {'vs hand numba':>13}")
+        say(f"workload {workload}, backend {args.backend}")
+        say(f"{'N':>8} {'threads':>7} {'Mpart-steps/s':>14} {'neighbours':>10} {'vs hand numba':>13}")
         for n in args.n:
             r = results[workload, n] = measure(n, args.steps, args.threads, args.repeat, workload=workload,
                                                backend=args.backend)
-            _report(r, workload, args)
+            _report(r, workload, args, say)
     for other, what in (("fluid-thermal", "thermal"), ("fluid-container", "a container of faces")):
         if ("fluid", args.n[-1]) in results and (other, args.n[-1]) in results:
             a, b = results["fluid", args.n[-1]], results[other, args.n[-1]]
             extra = (b["seconds"] / b["particles"]) / (a["seconds"] / a["particles"]) - 1
-            print(f"{what} adds {extra:.1%} to the time per particle-step of fluid at N = {a['particles']}")
+            say(f"{what} adds {extra:.1%} to the time per particle-step of fluid at N = {a['particles']}")
     return 0
 
 
-def _report(r, workload, args):
+def _silent(*args, **kwargs):
+    pass
+
+
+def _report(r, workload, args, say=print):
     peer = PEER_HAND_NUMBA.get(r["particles"]) if workload == "fluid-box" else None
     ratio = f"{r['particle_steps_per_second'] / peer:>12.2f}x" if peer else f"{'-':>13}"
-    print(f"{r['particles']:>8} {r['threads']:>7} {r['particle_steps_per_second'] / 1e6:>14.3f} "
+    say(f"{r['particles']:>8} {r['threads']:>7} {r['particle_steps_per_second'] / 1e6:>14.3f} "
           f"{r['mean_neighbours']:>10.1f} {ratio}")
-    print(timing_table(r["timings"], r["steps"] * args.repeat, r["particles"]), end="\n\n")
+    say(timing_table(r["timings"], r["steps"] * args.repeat, r["particles"]), end="\n\n")

@@ -274,7 +274,7 @@ def main(argv=None) -> int:
     from .interrupts import install
     args = parser().parse_args(argv)
     install()
-    ranks = world() if launched_ranks() > 1 and args.command == "run" else None
+    ranks = world() if launched_ranks() > 1 and args.command in ("run", "bench") else None
     quiet = ranks is not None and ranks.rank > 0
 
     def say(*lines):

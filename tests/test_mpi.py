@@ -102,3 +102,20 @@ def test_a_checkpoint_of_another_scene_stops_every_rank(folder):
     (other / "s.yaml").write_text(cold)
     r = mpirun(2, "s.yaml", "--out", "o", "--resume", cwd=other, timeout=300)
     assert r.returncode == 2 and "holds other particles" in r.stderr, r.stderr[-3000:]
+
+
+@pytest.mark.parametrize("step", ["cfl", "fisx"])
+def test_adaptive_steps_are_taken_together(folder, step):
+    """The step controllers reduce over the ranks: 2 ranks take the steps one process takes."""
+    text = TILED.replace("integrator: {step: fixed, dt: 2.5e-4}",
+                         f"integrator: {{step: {step}, dt: 1.0e-3, scale: 1.0e-2}}").replace("frames: 10", "frames: 3")
+    (folder / f"{step}.yaml").write_text(text)
+    one = mpirun(1, f"{step}.yaml", "--out", f"{step}1", cwd=folder)
+    two = mpirun(2, f"{step}.yaml", "--out", f"{step}2", cwd=folder)
+    assert one.returncode == 0 and two.returncode == 0, (one.stderr + two.stderr)[-3000:]
+    a, b = (json.loads((folder / f"{step}{k}" / "run.json").read_text()) for k in (1, 2))
+    assert a["totals"]["steps"] == b["totals"]["steps"] > 3 * 20
+    _, x = final(folder / f"{step}1")
+    _, y = final(folder / f"{step}2")
+    assert np.array_equal(x["id"], y["id"])
+    assert np.abs(x["position"] - y["position"]).max() <= 1e-9 * np.abs(x["position"]).max()

@@ -157,7 +157,7 @@ class MultiScope(SingleScope):
         tile = ranks._tile_of(cxyz, k[0], k[1], k[2], T[0], T[1])
         counts = np.bincount(tile, minlength=ntiles).astype(np.float64)
         counts = counts if getattr(state, "replicated", False) else comm.sum(counts)
-        tile_rank = ranks.assign_tiles(counts, comm.size)
+        tile_rank = ranks.assign_tiles(counts, comm.size, ranks.morton(T))
         before = float(counts.sum())  # particles in all
         ranks.migrate(comm, state, tile_rank[tile])
         if CHECK_SCOPES:
@@ -228,13 +228,13 @@ class MultiScope(SingleScope):
             if self._shadow:
                 self._bin_shadows(state, self.shadow_reach(state))
             return super().near(state, skin)
-        from .cells import CellList, near
         f = self._fields
-        cells = CellList()
-        cells.build(f["position"], self.reach(state))
+        self.cells.build(f["position"], self.reach(state))
+        if self._shadow:
+            self._bin_shadows(state, self.shadow_reach(state), f["position"])
         free = np.zeros(len(f["id"]), bool)
         free[:state.n] = ~state.fixed
-        return near(cells, f["position"], f["radius"], free, skin)[:state.n]
+        return self._near(state, f["position"], f["radius"], free, skin)[:state.n]
 
     def scopes(self) -> list:
         """Per tile of the last force pass, the rows it owns (this rank's rows)."""

@@ -4,9 +4,10 @@ particles to their owners (migration), and the ghosts a rank needs from the othe
 Every force pass, on every rank, from values all ranks agree on (the global grid and the
 tiles' particle counts, summed over ranks):
 
-1. **Tiles to ranks.** The tiles, in index order (x fastest), are cut into contiguous runs of
-   about equal particle counts, one run per rank; the assignment follows the particles, so a
-   rank whose share grows hands tiles to its neighbours (load balance).
+1. **Tiles to ranks.** The tiles, in Morton (Z-curve) order, are cut into contiguous runs of
+   about equal particle counts, one run per rank: compact blocks, whose surface (and so ghost
+   count) grows as the 2/3 power of their volume. The assignment follows the particles, so a
+   rank whose share grows hands tiles to its neighbours along the curve (load balance).
 2. **Migration.** A particle whose tile belongs to another rank moves there with all its
    fields. A state every rank holds whole (just built or restored from a checkpoint) is cut
    instead: each rank keeps what it owns.
@@ -25,11 +26,25 @@ from numba import njit
 from ..state import PARTICLE_COLUMNS
 
 
-def assign_tiles(counts, size) -> np.ndarray:
-    """Rank of every tile: contiguous runs of tiles with about ``total / size`` particles each."""
-    total = counts.sum()
-    edges = np.cumsum(counts) - counts / 2.0  # each tile by its middle particle
-    rank = np.minimum((edges * size / max(total, 1)).astype(np.int64), size - 1)
+def morton(T) -> np.ndarray:
+    """The tiles of a ``T = (tx, ty, tz)`` grid in Z-curve order (tile indices, x fastest)."""
+    t = np.arange(int(np.prod(T)), dtype=np.int64)
+    coords = (t % T[0], (t // T[0]) % T[1], t // (T[0] * T[1]))
+    code = np.zeros_like(t)
+    for bit in range(21):
+        for axis, c in enumerate(coords):
+            code |= ((c >> bit) & 1) << (3 * bit + axis)
+    return np.argsort(code, kind="stable")
+
+
+def assign_tiles(counts, size, order=None) -> np.ndarray:
+    """Rank of every tile: contiguous runs of tiles (along ``order``, default index order) with
+    about ``total / size`` particles each."""
+    order = np.arange(len(counts)) if order is None else order
+    c = counts[order]
+    edges = np.cumsum(c) - c / 2.0  # each tile by its middle particle
+    rank = np.empty(len(counts), np.int64)
+    rank[order] = np.minimum((edges * size / max(c.sum(), 1)).astype(np.int64), size - 1)
     return rank
 
 

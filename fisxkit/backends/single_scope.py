@@ -95,10 +95,11 @@ class SingleScope(Backend):
         """Re-read every dynamic's constants (after a controller changed them)."""
         self.params = {f"P{i}": fusion.param_array(d.constants) for i, d in enumerate(self.model.dynamics)}
 
-    def _bin_shadows(self, state, reach) -> dict:
+    def _bin_shadows(self, state, reach, pos=None) -> dict:
         """Faces and cylinders binned into the cells their vertex boxes, grown by the shadow
-        dynamics' reach, touch. Geometry whose vertices are all fixed keeps its binning while
-        the grid stays the same."""
+        dynamics' reach, touch (``pos``: the positions the vertex rows name, default the
+        state's). Geometry whose vertices are all fixed keeps its binning while the grid stays
+        the same."""
         if not self._shadow:
             return {}
         out = dict(self._shadow, rank=self.cells.rank, sh2=reach * reach)
@@ -108,7 +109,7 @@ class SingleScope(Backend):
                 continue
             cached = self._binned.get(prefix)
             if cached is None or cached[0] != grid or not self._static_geometry[verts]:
-                corners = state.position[self._shadow[verts]]
+                corners = (state.position if pos is None else pos)[self._shadow[verts]]
                 lo, hi = corners.min(axis=1) - reach, corners.max(axis=1) + reach
                 start, items, ranges = bin_boxes(self.cells, lo, hi)
                 cached = self._binned[prefix] = (grid, {f"{prefix}_start": start, f"{prefix}_items": items,
@@ -120,13 +121,15 @@ class SingleScope(Backend):
         """Free particles within (1 + skin) contact distance of another particle, or of a face or
         cylinder, as the last force pass left them (its cell list and binning)."""
         n = state.n
-        free = ~state.fixed
         if not self.plan.phases or not n or len(self.cells.order) != n:
             return np.zeros(n, bool)
+        return self._near(state, state.position, state.radius, ~state.fixed, skin)
+
+    def _near(self, state, pos, radius, free, skin):
+        """``near`` over rows ``pos``, ``radius`` (the cell list and binning built over them)."""
         boxes = [tuple(binning[f"{prefix}_{k}"] for k in ("start", "items", "lo", "hi"))
                  for prefix, (_, binning) in sorted(self._binned.items())]
-        return near(self.cells, state.position, state.radius, free, skin, boxes,
-                    skin * self.shadow_reach(state) if boxes else 0.0)
+        return near(self.cells, pos, radius, free, skin, boxes, skin * self.shadow_reach(state) if boxes else 0.0)
 
     def shadow_reach(self, state) -> float:
         """Largest distance at which a dynamic acting through shadows reaches."""
