@@ -1,4 +1,4 @@
-"""``fisxkit bench``: throughput workloads on the fluid-box lattice (shared/bench/FLUID-BOX.md).
+"""``fisxkit bench``: throughput workloads on the fluid-box lattice (docs/performance.md).
 
 N = n³ particles (radius 0.5, mass 1) on a cubic lattice of spacing 0.9 with jitter
 U(-0.05, 0.05), velocities Normal(0, 0.1), ``default_rng(12345)``, gravity, walls at the box,
@@ -111,7 +111,7 @@ def measure(n: int, steps: int = 200, threads: int = 0, repeat: int = 2, warmup:
 
 
 # careful hand-written numba cell list, float64, 2 threads, measured on this machine kind
-# (shared/bench/FLUID-BOX.md), by particle count
+# (2026-12-13, docs/performance.md), by particle count
 PEER_HAND_NUMBA = {8000: 2.16e6, 32768: 1.80e6, 125000: 1.84e6}
 
 

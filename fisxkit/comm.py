@@ -60,6 +60,10 @@ class Serial:
         """The concatenation of every rank's ``array`` on rank 0 (None elsewhere)."""
         return array
 
+    def alltoall(self, values) -> list:
+        """``values[r]`` (a small object) to rank r; what every rank sent here."""
+        return list(values)
+
     def barrier(self):
         pass
 
@@ -118,6 +122,9 @@ class MPI(Serial):
             part = recv[rdispl[r]:rdispl[r] + recv_counts[r]]
             out.append(part.reshape((-1,) + tail))
         return out
+
+    def alltoall(self, values) -> list:
+        return self.comm.alltoall(list(values))
 
     def gatherv(self, array):
         parts = self.comm.gather(np.ascontiguousarray(array), root=0)

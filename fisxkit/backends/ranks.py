@@ -167,8 +167,7 @@ def ghosts(comm, state, cxyz, k, T, tile_rank):
                 rows = state.rows(ids)
                 send[r].update(rows[rows >= 0].tolist())
     send = [np.array(sorted(s), dtype=np.int64) for s in send]
-    counts = comm.allgather([len(s) for s in send])
-    received = [counts[r][me] for r in range(size)]
+    received = comm.alltoall([len(s) for s in send])
     exchange = Exchange(comm, n, send, received)
     ext = state.extended(exchange.ghosts)
     for name, array in ext.items():

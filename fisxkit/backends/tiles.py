@@ -8,9 +8,9 @@ order), then of each vertex of the faces and cylinders its cells list that is no
 cell are one run of the scope's rows (``cell_lo``, ``cell_hi``). Every particle is owned by
 exactly one scope.
 
-Every row is a copy of one particle (``src``); a particle's copies are listed owned first, then
-its halo copies, then its far copies (``copy_start``, ``copy_rows``), in an order that depends
-only on the particle's cell and the tiling. After the kernels each particle's accumulators are
+Every row is a copy of one particle (``src``); a particle's copies are listed in row order
+(tile by tile), then its far copies (``copy_start``, ``copy_rows``): an order that depends only
+on the particle's cell and the tiling. After the kernels each particle's accumulators are
 the sum of its copies' in that order, so results do not depend on the thread schedule.
 """
 from __future__ import annotations
@@ -96,30 +96,32 @@ def _cell_coords(pos, ox, oy, oz, inv, gx, gy, gz, out):
 
 
 @njit(cache=True)
-def _axis_options(c, k, a, count, out):
-    """The tiles along one axis that hold cell ``c`` (owner ``a`` first) and its local
-    coordinate in each: its own block, and the ring of the neighbouring tiles it borders
-    (every tile but the last has ``k`` cells)."""
-    m = 0
-    out[m, 0] = a
-    out[m, 1] = c - a * k + 1
-    m += 1
-    if c - a * k == 0 and a > 0:
-        out[m, 0] = a - 1
-        out[m, 1] = k + 1
-        m += 1
-    if c - a * k == k - 1 and a < count - 1:
-        out[m, 0] = a + 1
-        out[m, 1] = 0
-        m += 1
-    return m
+def _by_cell(cxyz, gx, gy, gz):
+    """Particles counting-sorted by global cell: (cell_start over gx*gy*gz cells + 1, order)."""
+    n = cxyz.shape[0]
+    ncells = gx * gy * gz
+    start = np.zeros(ncells + 1, np.int64)
+    cell = np.empty(n, np.int64)
+    for p in range(n):
+        cell[p] = cxyz[p, 0] + gx * (cxyz[p, 1] + gy * cxyz[p, 2])
+        start[cell[p] + 1] += 1
+    for c in range(ncells):
+        start[c + 1] += start[c]
+    order = np.empty(n, np.int64)
+    cursor = start[:-1].copy()
+    for p in range(n):
+        order[cursor[cell[p]]] = p
+        cursor[cell[p]] += 1
+    return start, order
 
 
-@njit(cache=True)
+@njit(parallel=True, cache=True)
 def _layout(cxyz, kx, ky, kz, gx, gy, gz, mine):
     """Tiles, their local grids and the owned and halo rows of every particle, for the tiles
-    where ``mine`` is true (the others, another rank's, get no cells and no rows)."""
+    where ``mine`` is true (the others, another rank's, get no cells and no rows). The rows of
+    each tile are filled in parallel from the particles sorted by global cell."""
     n = cxyz.shape[0]
+    start, order = _by_cell(cxyz, gx, gy, gz)
     tx, ty, tz = (gx + kx - 1) // kx, (gy + ky - 1) // ky, (gz + kz - 1) // kz
     ntiles = tx * ty * tz
     tile_org = np.empty((ntiles, 3), np.int64)
@@ -135,73 +137,81 @@ def _layout(cxyz, kx, ky, kz, gx, gy, gz, mine):
         tile_block[t, 2], tile_block[t, 3] = b * ky, b * ky + sy
         tile_block[t, 4], tile_block[t, 5] = c * kz, c * kz + sz
         tile_cell[t + 1] = tile_cell[t] + ((sx + 2) * (sy + 2) * (sz + 2) if mine[t] else 0)
-    owned = np.zeros(ntiles, np.int64)
-    for p in range(n):
-        t = cxyz[p, 0] // kx + tx * (cxyz[p, 1] // ky + ty * (cxyz[p, 2] // kz))
-        if mine[t]:
-            owned[t] += 1
+    tile_owned = np.zeros(ntiles, np.int64)
+    tile_rows = np.zeros(ntiles, np.int64)
+    for t in prange(ntiles):
+        if not mine[t]:
+            continue
+        own, all_ = 0, 0
+        for lc in range(tile_cell[t + 1] - tile_cell[t]):
+            x, y, z, ring, c = _local_cell(t, lc, tile_org, tile_dims, gx, gy, gz)
+            if c >= 0:
+                m = start[c + 1] - start[c]
+                all_ += m
+                if not ring:
+                    own += m
+        tile_owned[t] = own
+        tile_rows[t] = all_ if own else 0  # a tile with no particles of its own needs no halo
+    tile_row = np.zeros(ntiles, np.int64)
+    for t in range(1, ntiles):
+        tile_row[t] = tile_row[t - 1] + tile_rows[t - 1]
+    rows = tile_row[ntiles - 1] + tile_rows[ntiles - 1] if ntiles else 0
+    src = np.empty(rows, np.int64)
+    scell = np.empty(rows, np.int64)
     ncell = tile_cell[ntiles]
-    keys = np.zeros(2 * ncell + 1, np.int64)  # per tile: owned rows by local cell, then halo rows by local cell
-    copies = np.zeros(n + 1, np.int64)
-    ox = np.empty((3, 2), np.int64)
-    oy = np.empty((3, 2), np.int64)
-    oz = np.empty((3, 2), np.int64)
-    for sweep in range(2):
-        if sweep == 1:
-            for e in range(2 * ncell):
-                keys[e + 1] += keys[e]
-            for p in range(n):
-                copies[p + 1] += copies[p]
-            rows = keys[2 * ncell]
-            src = np.empty(rows, np.int64)
-            scell = np.empty(rows, np.int64)
-            copy_rows = np.empty(rows, np.int64)
-            cursor = keys[:-1].copy()
-            ccur = copies[:-1].copy()
-        for p in range(n):
-            cx, cy, cz = cxyz[p, 0], cxyz[p, 1], cxyz[p, 2]
-            mx = _axis_options(cx, kx, cx // kx, tx, ox)
-            my = _axis_options(cy, ky, cy // ky, ty, oy)
-            mz = _axis_options(cz, kz, cz // kz, tz, oz)
-            for iz in range(mz):
-                for iy in range(my):
-                    for ix in range(mx):
-                        t = ox[ix, 0] + tx * (oy[iy, 0] + ty * oz[iz, 0])
-                        halo = ix > 0 or iy > 0 or iz > 0
-                        if owned[t] == 0:
-                            continue  # another rank's tile, or one with no particles: no copies
-                        lc = ox[ix, 1] + tile_dims[t, 0] * (oy[iy, 1] + tile_dims[t, 1] * oz[iz, 1])
-                        key = 2 * tile_cell[t] + (tile_cell[t + 1] - tile_cell[t] if halo else 0) + lc
-                        if sweep == 0:
-                            keys[key + 1] += 1
-                            copies[p + 1] += 1
-                        else:
-                            r = cursor[key]
-                            cursor[key] += 1
-                            src[r] = p
-                            scell[r] = lc
-                            copy_rows[ccur[p]] = r
-                            ccur[p] += 1
-    cell_lo = np.empty(ncell, np.int64)
-    cell_hi = np.empty(ncell, np.int64)
-    tile_row = np.empty(ntiles, np.int64)
-    tile_rows = np.empty(ntiles, np.int64)
-    tile_owned = np.empty(ntiles, np.int64)
-    for t in range(ntiles):
-        cells = tile_cell[t + 1] - tile_cell[t]
-        base = 2 * tile_cell[t]
-        tile_row[t] = keys[base]
-        tile_owned[t] = keys[base + cells] - keys[base]
-        tile_rows[t] = keys[base + 2 * cells] - keys[base]
-        sx, sy = tile_dims[t, 0], tile_dims[t, 1]
-        for lc in range(cells):
-            x, y, z = lc % sx, (lc // sx) % sy, lc // (sx * sy)
-            ring = x == 0 or y == 0 or z == 0 or x == sx - 1 or y == sy - 1 or z == tile_dims[t, 2] - 1
-            key = base + (cells if ring else 0) + lc
-            cell_lo[tile_cell[t] + lc] = keys[key]
-            cell_hi[tile_cell[t] + lc] = keys[key + 1]
+    cell_lo = np.zeros(ncell, np.int64)
+    cell_hi = np.zeros(ncell, np.int64)
+    for t in prange(ntiles):
+        r = tile_row[t]
+        if tile_rows[t] == 0:
+            for lc in range(tile_cell[t + 1] - tile_cell[t]):
+                cell_lo[tile_cell[t] + lc] = r
+                cell_hi[tile_cell[t] + lc] = r
+            continue
+        for want_ring in range(2):  # owned cells first, then the ring
+            for lc in range(tile_cell[t + 1] - tile_cell[t]):
+                x, y, z, ring, c = _local_cell(t, lc, tile_org, tile_dims, gx, gy, gz)
+                if ring != (want_ring == 1):
+                    continue
+                cell_lo[tile_cell[t] + lc] = r
+                if c >= 0:
+                    for e in range(start[c], start[c + 1]):
+                        src[r] = order[e]
+                        scell[r] = lc
+                        r += 1
+                cell_hi[tile_cell[t] + lc] = r
+    copies, copy_rows = _copy_lists(src, n)
     return (tile_row, tile_rows, tile_owned, tile_cell, tile_dims, tile_org, tile_block,
             src, scell, cell_lo, cell_hi, copies, copy_rows)
+
+
+@njit(cache=True)
+def _local_cell(t, lc, tile_org, tile_dims, gx, gy, gz):
+    """Local cell ``lc`` of tile ``t``: its global coordinates, whether it is in the ring, and
+    its global cell index (-1 outside the grid)."""
+    sx, sy, sz = tile_dims[t, 0], tile_dims[t, 1], tile_dims[t, 2]
+    lx, ly, lz = lc % sx, (lc // sx) % sy, lc // (sx * sy)
+    ring = lx == 0 or ly == 0 or lz == 0 or lx == sx - 1 or ly == sy - 1 or lz == sz - 1
+    x, y, z = tile_org[t, 0] + lx, tile_org[t, 1] + ly, tile_org[t, 2] + lz
+    if x < 0 or y < 0 or z < 0 or x >= gx or y >= gy or z >= gz:
+        return x, y, z, ring, -1
+    return x, y, z, ring, x + gx * (y + gy * z)
+
+
+@njit(cache=True)
+def _copy_lists(src, n):
+    """Every particle's rows, in increasing row order: (start + 1 per particle, rows)."""
+    start = np.zeros(n + 1, np.int64)
+    for r in range(src.shape[0]):
+        start[src[r] + 1] += 1
+    for p in range(n):
+        start[p + 1] += start[p]
+    rows = np.empty(src.shape[0], np.int64)
+    cursor = start[:-1].copy()
+    for r in range(src.shape[0]):
+        rows[cursor[src[r]]] = r
+        cursor[src[r]] += 1
+    return start, rows
 
 
 @njit(cache=True)

@@ -1,4 +1,4 @@
-"""Throughput of the fluid-box workloads (shared/bench/FLUID-BOX.md), in particle-steps/s.
+"""Throughput of the fluid-box workloads (docs/performance.md), in particle-steps/s.
 
 Run:  pytest tests/benchmarks -o addopts="" --benchmark-autosave
 (the default test run skips benchmarks). Compilation and 10 warm-up steps happen in setup,
