@@ -24,8 +24,7 @@ from ..comm import world
 from ..errors import ParamError, PluginError
 from ..state import PARTICLE_COLUMNS
 from . import ranks
-from .cells import vertex_lists
-from .single_scope import SingleScope, _bond_csr
+from .single_scope import SingleScope
 from .tiles import (Tiling, _cell_coords, add_copies, add_copies_scalar, bounds, cache_bytes, global_grid,
                     tile_cells, tile_counts)
 
@@ -192,31 +191,9 @@ class MultiScope(SingleScope):
         def rows(v):
             at = np.minimum(np.searchsorted(sorted_ids, v), len(ids) - 1)
             return np.where(sorted_ids[at] == v, order[at], -1)
-        ext = len(ids)
         tables = {name: {c: rows(v) if c in PARTICLE_COLUMNS else v for c, v in cols.items()}
                   for name, cols in state.tables.items()}
-        for t in self.plan.bonds:
-            table = tables[t.bound.spec.table]
-            keep = (table["a"] >= 0) & (table["b"] >= 0)  # bonds with neither end here stay out
-            self._bonds[t.key] = _bond_csr_rows(table["a"], table["b"], keep, ext)
-        if self.kinds:
-            geom = np.full(ext, -1, np.int64)
-            active = {"faces": "faces" in self.kinds, "cylinders": bool(self.kinds & {"cylinders", "cylinder_pairs"})}
-            for table, cols in (("faces", "abc"), ("cylinders", "ab")):
-                if active[table] and table in tables:
-                    for col in cols:
-                        geom[tables[table][col]] = tables[table]["node"]
-            self.static["geom_node"] = geom
-        if "faces" in self.kinds:
-            t = tables["faces"]
-            tri = np.stack([t["a"], t["b"], t["c"]], axis=1)
-            self._shadow["tri"] = tri
-            self._shadow["fv_start"], self._shadow["fv_items"] = vertex_lists(tri, ext)
-        if self.kinds & {"cylinders", "cylinder_pairs"}:
-            t = tables["cylinders"]
-            seg = np.stack([t["a"], t["b"]], axis=1)
-            self._shadow["seg"] = seg
-            self._shadow["sv_start"], self._shadow["sv_items"] = vertex_lists(seg, ext)
+        self.index_rows(tables, len(ids), fields["fixed"])
 
     def near(self, state, skin):
         """As ``single-scope``'s, from a cell list built for the question (the tiles hold none);
@@ -253,10 +230,3 @@ class MultiScope(SingleScope):
                        imbalance_mean=round(b["imbalance_sum"] / max(b["passes"], 1), 4),
                        imbalance_max=round(b["imbalance_max"], 4))
         return out
-
-
-def _bond_csr_rows(a, b, keep, n):
-    """``_bond_csr`` of the bonds where ``keep`` is true, over ``n`` rows."""
-    rows = np.nonzero(keep)[0]
-    start, other, row = _bond_csr({"a": a[rows], "b": b[rows]}, n)
-    return start, other, rows[row]

@@ -35,6 +35,7 @@ class SingleScope(Backend):
         self.labels = {p: f"pairs, phase {p} ({', '.join([t.bound.spec.name for t in terms] + [model.dynamics[i].spec.name for i in self.plan.shadows.get(p, {}).values()])})"
                        for p, terms in self.plan.phases.items()}
         self.accumulators = sorted({o.name for d in model.dynamics for o in d.spec.all_outputs()} | {"force"})
+        self._bonds = {}  # per bond term: (start, other row, table row), each bond under both ends
         self._shadow = {}  # shadow geometry: vertex tables and vertex -> cells lists
         self._static_geometry = {}  # "tri"/"seg": whether every vertex is fixed
         self._binned = {}  # "fc"/"sc": (grid key, binning) of the last step
@@ -58,29 +59,8 @@ class SingleScope(Backend):
                 np.array_equal(a, b) for a, b in zip(self._rows[1], rows)):
             return  # appended particles only: the tables name the same rows
         self._rows = (cap, rows)
-        model = self.model
-        self._bonds = {t.key: _bond_csr(tables[t.bound.spec.table], cap) for t in self.plan.bonds}
         self._binned.clear()
-        if self.kinds:
-            geom = np.full(cap, -1, np.int64)  # node of the geometry a particle is a vertex of
-            active = {"faces": "faces" in self.kinds, "cylinders": bool(self.kinds & {"cylinders", "cylinder_pairs"})}
-            for table, cols in (("faces", "abc"), ("cylinders", "ab")):
-                if active[table] and table in tables:
-                    for col in cols:
-                        geom[tables[table][col]] = tables[table]["node"]
-            self.static["geom_node"] = geom
-        if "faces" in self.kinds:
-            t = tables["faces"]
-            tri = np.stack([t["a"], t["b"], t["c"]], axis=1)
-            fv_start, fv_items = vertex_lists(tri, cap)
-            self._shadow.update(tri=tri, tri_node=t["node"], fv_start=fv_start, fv_items=fv_items)
-            self._static_geometry["tri"] = bool(np.all(state.fixed[tri]))
-        if self.kinds & {"cylinders", "cylinder_pairs"}:
-            t = tables["cylinders"]
-            seg = np.stack([t["a"], t["b"]], axis=1)
-            sv_start, sv_items = vertex_lists(seg, cap)
-            self._shadow.update(seg=seg, seg_node=t["node"], sv_start=sv_start, sv_items=sv_items)
-            self._static_geometry["seg"] = bool(np.all(state.fixed[seg]))
+        self.index_rows(tables, cap, state.fixed)
         for phase, terms in self.plan.phases.items():
             for f in getattr(self.kernels, f"GATHER_phase{phase}"):
                 arr = self.static[f] if f in self.static else state._store[f]
@@ -90,6 +70,32 @@ class SingleScope(Backend):
                 for o in self.plan.outputs(terms):
                     if o.name not in self._buffers or self._buffers[o.name].shape[1] != cap:
                         self._buffers[o.name] = np.zeros((self.nchunks, cap) + tuple(o.shape))
+
+    def index_rows(self, tables, rows, fixed):
+        """What is indexed by row, from ``tables`` whose particle columns are rows (of ``rows``,
+        -1 for a particle not held): each bond under both of its ends (a bond with an end
+        missing left out), ``geom_node`` (the node of the geometry a particle is a vertex of),
+        the faces' and cylinders' vertex rows and the faces and cylinders of each row."""
+        for t in self.plan.bonds:
+            table = tables[t.bound.spec.table]
+            self._bonds[t.key] = _bond_csr(table, rows, (table["a"] >= 0) & (table["b"] >= 0))
+        if self.kinds:
+            geom = np.full(rows, -1, np.int64)
+            active = {"faces": "faces" in self.kinds, "cylinders": bool(self.kinds & {"cylinders", "cylinder_pairs"})}
+            for table, cols in (("faces", "abc"), ("cylinders", "ab")):
+                if active[table] and table in tables:
+                    for col in cols:
+                        geom[tables[table][col]] = tables[table]["node"]
+            self.static["geom_node"] = geom
+        for kind, table, cols, prefix in (("tri", "faces", "abc", "f"), ("seg", "cylinders", "ab", "s")):
+            if kind == "tri" and "faces" not in self.kinds or kind == "seg" and not self.kinds & {"cylinders", "cylinder_pairs"}:
+                continue
+            t = tables[table]
+            cells = np.stack([t[c] for c in cols], axis=1)
+            start, items = vertex_lists(cells, rows)
+            self._shadow.update({kind: cells, f"{kind}_node": t["node"], f"{prefix}v_start": start,
+                                 f"{prefix}v_items": items})
+            self._static_geometry[kind] = bool(np.all(fixed[cells]))
 
     def update_params(self):
         """Re-read every dynamic's constants (after a controller changed them)."""
@@ -241,10 +247,11 @@ class SingleScope(Backend):
         return self.kernels.SOURCE_PATH
 
 
-def _bond_csr(table, n):
-    """Each bond listed under both of its particles: (start, other particle, table row)."""
-    a, b = table["a"], table["b"]
-    rows = np.arange(len(a))
+def _bond_csr(table, n, keep=None):
+    """Each bond (where ``keep``) listed under both of its particles: (start, other particle,
+    table row)."""
+    rows = np.arange(len(table["a"])) if keep is None else np.nonzero(keep)[0]
+    a, b = table["a"][rows], table["b"][rows]
     owner = np.concatenate([a, b])
     other = np.concatenate([b, a])
     row = np.concatenate([rows, rows])

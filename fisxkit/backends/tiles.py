@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 from numba import njit, prange
 
-from .cells import MAX_CELLS_PER_PARTICLE, _bin_boxes, _bounds, _box_cells
+from .cells import MAX_CELLS_PER_PARTICLE, _bin_boxes, _bounds, _box_cells, vertex_lists
 
 
 @dataclass
@@ -348,16 +348,6 @@ def _cell_lists(ptr, items, gstart, gitems, tile_block, tile_cell, tile_org, til
     return start, out
 
 
-def _vertex_lists(cells, rows):
-    """For every row, the (tile-local) faces or segments it is a vertex of, in increasing order."""
-    owner = cells.ravel()
-    item = np.repeat(np.arange(len(cells)), cells.shape[1])
-    order = np.argsort(owner, kind="stable")
-    start = np.zeros(rows + 1, np.int64)
-    np.add.at(start, owner + 1, 1)
-    return np.cumsum(start), item[order].astype(np.int64)
-
-
 @njit(parallel=True, cache=True)
 def add_copies(copy_start, copy_rows, acc, out):
     """out[p] += the sum of its copies' accumulators, in their listed order (vector outputs)."""
@@ -430,12 +420,12 @@ class Tiling:
         out = {"rank": np.arange(self.rows, dtype=np.int64), "sh2": reach * reach}
         if fc:
             cells, ptr, items, lo, hi, ranges, start, local = fc
-            fv_start, fv_items = _vertex_lists(tri_rows, self.rows)
+            fv_start, fv_items = vertex_lists(tri_rows, self.rows)
             out.update(tri=tri_rows, tri_node=tri_node[items], fc_start=start, fc_items=local, fc_lo=lo[items],
                        fc_hi=hi[items], fv_start=fv_start, fv_items=fv_items)
         if sc:
             cells, ptr, items, lo, hi, ranges, start, local = sc
-            sv_start, sv_items = _vertex_lists(seg_rows, self.rows)
+            sv_start, sv_items = vertex_lists(seg_rows, self.rows)
             out.update(seg=seg_rows, seg_node=seg_node[items], sc_start=start, sc_items=local, sc_ranges=ranges[items],
                        sc_lo=lo[items], sc_hi=hi[items], sv_start=sv_start, sv_items=sv_items)
             self.tile_seg = np.stack([ptr[:-1], ptr[1:]], axis=1)
