@@ -265,29 +265,29 @@ def _vertex_rows(tile_row, tile_rows, src, n, face_ptr, faces, tri, seg_ptr, seg
         for r in range(tile_row[t], tile_row[t] + tile_rows[t]):
             local[src[r]] = r
         first_far = nfar
-        for f in range(face_ptr[t], face_ptr[t + 1]):
-            for k in range(3):
-                v = tri[faces[f], k]
-                if local[v] < 0:
-                    local[v] = base + nfar
-                    far_src[nfar] = v
-                    far_tile[nfar] = t
-                    nfar += 1
-                tri_rows[f, k] = local[v]
-        for g in range(seg_ptr[t], seg_ptr[t + 1]):
-            for k in range(2):
-                v = seg[segs[g], k]
-                if local[v] < 0:
-                    local[v] = base + nfar
-                    far_src[nfar] = v
-                    far_tile[nfar] = t
-                    nfar += 1
-                seg_rows[g, k] = local[v]
+        nfar = _rows_of(t, face_ptr, faces, tri, tri_rows, local, base, far_src, far_tile, nfar)
+        nfar = _rows_of(t, seg_ptr, segs, seg, seg_rows, local, base, far_src, far_tile, nfar)
         for r in range(tile_row[t], tile_row[t] + tile_rows[t]):
             local[src[r]] = -1
         for e in range(first_far, nfar):
             local[far_src[e]] = -1
     return tri_rows, seg_rows, far_src[:nfar], far_tile[:nfar]
+
+
+@njit(cache=True)
+def _rows_of(t, ptr, items, cells, out, local, base, far_src, far_tile, nfar):
+    """Tile ``t``'s rows of the vertices of its items, a new far row for a vertex it lacks;
+    returns the far row count."""
+    for e in range(ptr[t], ptr[t + 1]):
+        for k in range(cells.shape[1]):
+            v = cells[items[e], k]
+            if local[v] < 0:
+                local[v] = base + nfar
+                far_src[nfar] = v
+                far_tile[nfar] = t
+                nfar += 1
+            out[e, k] = local[v]
+    return nfar
 
 
 @njit(cache=True)
