@@ -296,6 +296,8 @@ def main(argv=None) -> int:
         return 0
     except (OSError, ValueError) as exc:  # e.g. a missing checkpoint, an output folder that cannot be written
         say(f"error: {exc}")
+        if ranks is not None and not getattr(exc, "collective", False):
+            ranks.abort(2)  # this process's alone: the others may be waiting in an exchange
         return 2
     except KeyboardInterrupt as exc:
         say(str(exc) or "interrupted")

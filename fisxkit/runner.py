@@ -132,7 +132,23 @@ class Runner:
                 error = FisxError(shared[0])
                 error.exit_code = shared[1]
         if error is not None:
+            error.collective = True  # every process raises it: none is left waiting
             raise error
+
+    def _first_frame(self):
+        self.rows = [self.row(0.0)]
+        self.write_frame()
+        self._write_diagnostics()
+        write_checkpoint(self.out / "checkpoint.npz", self.sim, state=self.whole)
+
+    def _outputs(self, wall, frames):
+        """The lead process writes the frame, the diagnostics and the checkpoint."""
+        sim = self.sim
+        self.rows.append(self.row(wall))
+        self.write_frame()
+        self._write_diagnostics()
+        if sim.state.frame % sim.config.output["checkpoint_every"] == 0 or sim.state.frame == frames:
+            write_checkpoint(self.out / "checkpoint.npz", sim, state=self.whole)
 
     def _claim(self, resume, overwrite):
         self.claim = claim(self.out, self.sim.config, resume, overwrite)
@@ -150,18 +166,19 @@ class Runner:
                 stale.unlink(missing_ok=True)  # a fresh run replaces an earlier run's files
 
     def _prepare(self, resume):
-        if resume:  # every process reads the checkpoint
-            meta = restore(self.sim, self.out / "checkpoint.npz")
+        if resume:  # every process reads the checkpoint (the same file: the same error, if any)
+            try:
+                meta = restore(self.sim, self.out / "checkpoint.npz")
+            except FisxError as exc:
+                exc.collective = True
+                raise
             if self.lead:
                 if meta.get("scene_hash") != self.sim.config.text_hash:
                     print(f"warning: {self.sim.config.file} changed since the checkpoint was written", file=sys.stderr)
                 self._reload_history(meta["frame"])
         self.whole = self.sim.gathered()
-        if not resume and self.lead:
-            self.rows = [self.row(0.0)]
-            self.write_frame()
-            self._write_diagnostics()
-            write_checkpoint(self.out / "checkpoint.npz", self.sim, state=self.whole)
+        if not resume:
+            self._agree(self._first_frame)
         self.start_frame = self.sim.state.frame
         self.start_step = self.sim.state.step
         if self.lead:
@@ -186,7 +203,6 @@ class Runner:
 
     def run(self, frames):
         sim = self.sim
-        cfg = sim.config.output
         status, message = "completed", ""
         t_start = time.perf_counter()
         steps0 = sim.state.step
@@ -197,12 +213,7 @@ class Runner:
                 sim.advance_frame(progress.step if progress else None)
                 t1 = time.perf_counter()
                 self.whole = sim.gathered()
-                if self.lead:
-                    self.rows.append(self.row(t1 - t0))
-                    self.write_frame()
-                    self._write_diagnostics()
-                    if sim.state.frame % cfg["checkpoint_every"] == 0 or sim.state.frame == frames:
-                        write_checkpoint(self.out / "checkpoint.npz", sim, state=self.whole)
+                self._agree(self._outputs, t1 - t0, frames)
                 sim.timings.tick("output (frames, diagnostics, checkpoint)", t1)
                 if progress:
                     progress.update(sim, frames, time.perf_counter() - t_start, sim.state.step - steps0, self.whole.n)
@@ -219,6 +230,9 @@ class Runner:
         except MemoryError:
             status, message = "failed", (f"out of memory at step {sim.state.step} with {sim.state.n} particles; "
                                          f"the last checkpoint resumes")
+            if self.comm.size > 1:  # this process alone: the others are waiting in an exchange
+                print(f"simulation failed on process {self.comm.rank}: {message}", file=sys.stderr)
+                self.comm.abort(1)
             raise SimulationFailure(message) from None
         except Exception as exc:
             status, message = "failed", f"{type(exc).__name__}: {exc}"

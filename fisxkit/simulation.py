@@ -85,13 +85,16 @@ class Context:
         """``value`` summed (``op`` "sum"), or its maximum ("max") or minimum ("min"), over the
         processes of the run: the identity on one process. Every process must call it at the
         same point (controllers run the same code on every rank, so they do)."""
+        if self.state.replicated:  # every process holds every particle (before the first force pass)
+            return value
         return getattr(self._sim.comm, op)(value)
 
     def gather_rows(self, rows, names) -> dict:
         """The fields ``names`` at ``rows`` of this process, joined over all processes and
         sorted by id (on every process)."""
         s = self.state
-        parts = self._sim.comm.allgather({k: s.arrays[k][rows] for k in set(names) | {"id"}})
+        mine = {k: s.arrays[k][rows] for k in set(names) | {"id"}}
+        parts = [mine] if s.replicated else self._sim.comm.allgather(mine)
         joined = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
         order = np.argsort(joined["id"], kind="stable")
         return {k: v[order] for k, v in joined.items()}
@@ -151,7 +154,7 @@ class Simulation:
         self.backend = load(bspec.kernel, bspec)(self.model, self.state, config.backend)
         self.stepper = make_step_controller(config.integrator, config.time["frame_time"], self.model, self.comm)
         if hasattr(self.stepper, "proximity"):  # the cfl controller's contact limit
-            self.stepper.proximity = self.backend.near
+            self.stepper.proximity, self.stepper.view = self.backend.near, self.backend.step_view
         self.timings = self.backend.timings  # one table for the whole step
         self.ctx = Context(self)
         self.controllers = {p: [] for p in POINTS}
@@ -319,7 +322,7 @@ class Simulation:
         if drop.any():
             s.remove(drop)
             self.particles_changed()
-        if self.comm.size > 1:
+        if self.comm.size > 1 and not s.replicated:
             count, mass = int(self.comm.sum(count)), float(self.comm.sum(mass))
         self.ctx.ledger["removed"] += count
         self.ctx.ledger["removed_mass"] += mass

@@ -79,6 +79,7 @@ class CFL:
         self.counts: dict[str, int] = {}
         self.limit = ""
         self.proximity = None  # the backend's near(state, skin), for criteria that act only near contact
+        self.view = lambda state: (state, state.local_tables())  # the backend's step_view: what the limits read
         # each dynamic's time_step, and whether it limits only the particles near a contact
         self.time_steps = [(d, d.module.time_step, "near" in inspect.signature(d.module.time_step).parameters)
                            for d in model.dynamics if hasattr(d.module, "time_step")]
@@ -94,13 +95,15 @@ class CFL:
                 out["speed"] = float(np.min(r / speed)) if speed.max() > 0 else math.inf
                 out["force"] = float(np.min(np.sqrt(2 * r * m / force))) if force.max() > 0 else math.inf
         near = None
+        view, tables = self.view(state)  # under MPI: this rank's rows and its ghosts
         for d, fn, local in self.time_steps:
             kwargs = {}
             if local and self.proximity is not None:
                 if near is None:  # particles close enough to touch within a few steps
-                    near = self.proximity(state, min(SKIN * self.safety, 1.0))  # the search covers one skin
+                    near = np.zeros(view.n, bool)  # a ghost counts where it is owned
+                    near[:state.n] = self.proximity(state, min(SKIN * self.safety, 1.0))  # the search covers one skin
                 kwargs["near"] = near
-            for name, value in fn(state, d.constants, state.local_tables(), **kwargs).items():
+            for name, value in fn(view, d.constants, tables, **kwargs).items():
                 out[name] = min(out.get(name, math.inf), value)
         if self.only is not None:
             out = {k: v for k, v in out.items() if k in self.only}

@@ -101,3 +101,31 @@ def test_over_50_frames_the_books_and_diagnostics_agree():
     scale = np.abs(a.state.mass[:, None] * a.state.velocity).sum()
     assert np.abs(a.momentum() - b.momentum()).max() <= 1e-5 * scale
     assert np.abs(a.state.position - b.state.position).max() <= 1e-4 * np.abs(a.state.position).max()
+
+
+def test_cylinder_pairs_meet_in_a_tile_with_no_particles_of_its_own():
+    """Two rods crossing in mid-air, the grid cut into single-cell tiles: the cell where their
+    contact is counted belongs to a tile that owns no particle; the contact still happens."""
+    text = """
+        scene: {name: cross}
+        integrator: {step: fixed, dt: 4.0e-4}
+        BACKEND
+        materials: {rod: {radius: 0.05, mass: 1.0}}
+        nodes:
+          - {name: a, kind: particles, material: rod, points: [[-1, 0, 0], [1, 0, 0]], cylinders: [[0, 1]],
+             velocities: [[0, 0, 1], [0, 0, 1]]}
+          - {name: b, kind: particles, material: rod, points: [[0.2, -1, 0.5], [0.2, 1, 0.5]], cylinders: [[0, 1]],
+             velocities: [[0, 0, -1], [0, 0, -1]]}
+        dynamics:
+          repulsion: {stiffness: 1.0e5, restitution: 1.0}
+          cylinder-cylinder: {}
+        """
+    sims = [scene(text.replace("BACKEND", f"backend: {b}")) for b in
+            ("{type: single-scope}", "{type: multi-scope, tile_size: 0.1}")]
+    for sim in sims:
+        for _ in range(1000):
+            sim.step()
+    a, b = (s.state.velocity for s in sims)
+    assert a[:2, 2].mean() < 0 < a[2:, 2].mean()  # they bounced
+    assert np.abs(a - b).max() <= 1e-9 * np.abs(a).max()
+    assert sims[1].backend.describe()["tiles"] < len(sims[1].backend.tiling.tile_row) / 4  # most tiles empty

@@ -119,3 +119,31 @@ def test_adaptive_steps_are_taken_together(folder, step):
     _, y = final(folder / f"{step}2")
     assert np.array_equal(x["id"], y["id"])
     assert np.abs(x["position"] - y["position"]).max() <= 1e-9 * np.abs(x["position"]).max()
+
+
+def test_ranks_without_particles_take_part(folder):
+    """Two particles on a binder, 3 ranks: at least one rank holds nothing, and the binder's
+    ends may sit on different ranks; the cfl limits and the bond still match one process."""
+    text = """\
+scene: {name: pair}
+time: {frames: 4, frame_time: 0.01}
+integrator: {step: cfl, dt: 1.0e-3}
+backend: {type: multi-scope, tiles: [6, 1, 1]}
+materials: {w: {radius: 0.05, density: 1000}}
+nodes:
+  - {name: pair, kind: particles, material: w, points: [[0, 0, 0], [0.35, 0, 0]],
+     velocities: [[0.2, 0, 0], [-0.1, 0.05, 0]], binders: {connect: pairs, pairs: [[0, 1]], stiffness: 50.0}}
+dynamics:
+  repulsion: {stiffness: 1.0e4}
+  binders: {}
+  gravity: {}
+"""
+    (folder / "pair.yaml").write_text(text)
+    one = mpirun(1, "pair.yaml", "--out", "pair1", cwd=folder)
+    three = mpirun(3, "pair.yaml", "--out", "pair3", cwd=folder, timeout=300)
+    assert one.returncode == 0 and three.returncode == 0, (one.stderr + three.stderr)[-3000:]
+    a, b = (json.loads((folder / f"pair{k}" / "run.json").read_text()) for k in (1, 3))
+    assert a["totals"]["steps"] == b["totals"]["steps"] and a["steps_limited_by"] == b["steps_limited_by"]
+    _, x = final(folder / "pair1")
+    _, y = final(folder / "pair3")
+    assert np.abs(x["position"] - y["position"]).max() <= 1e-12

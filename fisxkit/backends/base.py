@@ -14,6 +14,8 @@ section, validated) and must provide:
 * ``near(state, skin)``: mask of free particles within ``(1 + skin)`` contact distance of
   another particle, face or cylinder, as the last force pass left them (the ``cfl`` contact
   limit);
+* ``step_view(state)``: (a state-like view, tables by its rows) for the step controller's
+  limits (the state itself; under MPI its rows and ghosts);
 * ``alone(model, state)``: a backend of the same kind, in this process, for a model with fewer
   dynamics (failure diagnosis evaluates each dynamic alone);
 * ``kernel_source()`` and ``kernel_path``: the generated kernel module and the cached file
@@ -49,6 +51,9 @@ class Backend:
 
     def alone(self, model, state):
         return type(self)(model, state, self.params)
+
+    def step_view(self, state):
+        return state, state.local_tables()
 
     def kernel_source(self) -> str:
         raise NotImplementedError

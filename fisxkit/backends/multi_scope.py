@@ -62,6 +62,9 @@ class MultiScope(SingleScope):
                                   f"({cutoff:.3g} m, the largest reach of the scene's pair dynamics); a tile must hold "
                                   f"at least one cell: give a tile_size >= {cutoff:.3g} m")
 
+    def size_buffers(self, state, cap):
+        pass  # the tiles keep their own copies and accumulators (_room), sized to their rows
+
     def alone(self, model, state):
         """Failure diagnosis runs on a whole (gathered) state, in one process."""
         return SingleScope(model, state, self.params) if self.comm.size > 1 else super().alone(model, state)
@@ -115,7 +118,7 @@ class MultiScope(SingleScope):
         if self._shadow:
             sh = self._shadow
             tiling.add_geometry(sh.get("tri"), sh.get("tri_node"), sh.get("seg"), sh.get("seg_node"),
-                                self.shadow_reach(state), fields["position"])
+                                self.shadow_reach(state), fields["position"], pairs="cylinder_pairs" in self.kinds)
         self.tiling = tiling
         args = {**tiling.kernel_args(), **tiling.shadow}
         t0 = self.timings.tick("tiles and halos", t0)
@@ -132,6 +135,8 @@ class MultiScope(SingleScope):
                 acc.fill(0.0)
             self._call(f"tiles_phase{phase}", env, terms)
             for o in outputs:
+                if self.exchange is not None:
+                    fields[o.name][state.n:] = 0.0  # a ghost's value from an earlier phase went home already
                 add = add_copies if o.shape else add_copies_scalar
                 add(tiling.copy_start, tiling.copy_rows, env[f"own_{o.name}"], fields[o.name])
             t0 = self.timings.tick(self.labels[phase], t0)
@@ -189,29 +194,47 @@ class MultiScope(SingleScope):
         sorted_ids = ids[order]
 
         def rows(v):
+            if not len(ids):
+                return np.full(len(v), -1, np.int64)
             at = np.minimum(np.searchsorted(sorted_ids, v), len(ids) - 1)
             return np.where(sorted_ids[at] == v, order[at], -1)
-        tables = {name: {c: rows(v) if c in PARTICLE_COLUMNS else v for c, v in cols.items()}
-                  for name, cols in state.tables.items()}
-        self.index_rows(tables, len(ids), fields["fixed"])
+        self._tables = {name: {c: rows(v) if c in PARTICLE_COLUMNS else v for c, v in cols.items()}
+                        for name, cols in state.tables.items()}
+        self.index_rows(self._tables, len(ids), fields["fixed"])
 
     def near(self, state, skin):
         """As ``single-scope``'s, from a cell list built for the question (the tiles hold none);
         on several ranks over this rank's particles and its ghosts."""
-        if not (self.plan.phases and state.n):
+        if not self.plan.phases:
             return np.zeros(state.n, bool)
-        if self.exchange is None:
-            self.cells.build(state.position, self.reach(state))
-            if self._shadow:
-                self._bin_shadows(state, self.shadow_reach(state))
-            return super().near(state, skin)
-        f = self._fields
-        self.cells.build(f["position"], self.reach(state))
+        reach = self.reach(state)  # collective under MPI: before anything a rank may skip
+        shadow = self.shadow_reach(state) if self._shadow else 0.0
+        f = self._fields if self.exchange is not None else state.arrays
+        if not len(f["id"]):
+            return np.zeros(state.n, bool)
+        self.cells.build(f["position"], reach)
         if self._shadow:
-            self._bin_shadows(state, self.shadow_reach(state), f["position"])
+            self._bin_shadows(state, shadow, f["position"])
         free = np.zeros(len(f["id"]), bool)
         free[:state.n] = ~state.fixed
-        return self._near(state, f["position"], f["radius"], free, skin)[:state.n]
+        return self._near(f["position"], f["radius"], free, skin, skin * shadow)[:state.n]
+
+    def step_view(self, state):
+        """On several ranks, the limits read this rank's rows and ghosts (so a binder to a
+        ghost partner counts), and the bonds whose first particle this rank holds."""
+        if self.exchange is None:
+            return super().step_view(state)
+        n = state.n
+        tables = {}
+        for name, cols in self._tables.items():
+            keep = np.ones(len(next(iter(cols.values()))), bool)
+            if "a" in cols:
+                keep = (cols["a"] >= 0) & (cols["a"] < n)
+                for c in PARTICLE_COLUMNS[1:]:
+                    if c in cols:
+                        keep &= cols[c] >= 0
+            tables[name] = {c: v[keep] for c, v in cols.items()}
+        return _Rows(self._fields), tables
 
     def scopes(self) -> list:
         """Per tile of the last force pass, the rows it owns (this rank's rows)."""
@@ -230,3 +253,17 @@ class MultiScope(SingleScope):
                        imbalance_mean=round(b["imbalance_sum"] / max(b["passes"], 1), 4),
                        imbalance_max=round(b["imbalance_max"], 4))
         return out
+
+
+class _Rows:
+    """Fields over a rank's rows and ghosts, read as attributes (``view.mass``): what the
+    step controller's limits see."""
+
+    def __init__(self, fields):
+        self.arrays, self.n = fields, len(fields["id"])
+
+    def __getattr__(self, name):
+        try:
+            return self.__dict__["arrays"][name]
+        except KeyError:
+            raise AttributeError(name) from None

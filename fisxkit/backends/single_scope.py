@@ -61,6 +61,10 @@ class SingleScope(Backend):
         self._rows = (cap, rows)
         self._binned.clear()
         self.index_rows(tables, cap, state.fixed)
+        self.size_buffers(state, cap)
+
+    def size_buffers(self, state, cap):
+        """The sorted copies and per-chunk buffers of the traversal, for ``cap`` rows."""
         for phase, terms in self.plan.phases.items():
             for f in getattr(self.kernels, f"GATHER_phase{phase}"):
                 arr = self.static[f] if f in self.static else state._store[f]
@@ -129,13 +133,18 @@ class SingleScope(Backend):
         n = state.n
         if not self.plan.phases or not n or len(self.cells.order) != n:
             return np.zeros(n, bool)
-        return self._near(state, state.position, state.radius, ~state.fixed, skin)
+        return self._near(pos=state.position, radius=state.radius, free=~state.fixed, skin=skin,
+                          margin=skin * self.shadow_reach(state) if self._binned else 0.0)
 
-    def _near(self, state, pos, radius, free, skin):
+    def _near(self, pos, radius, free, skin, margin):
         """``near`` over rows ``pos``, ``radius`` (the cell list and binning built over them)."""
         boxes = [tuple(binning[f"{prefix}_{k}"] for k in ("start", "items", "lo", "hi"))
                  for prefix, (_, binning) in sorted(self._binned.items())]
-        return near(self.cells, pos, radius, free, skin, boxes, skin * self.shadow_reach(state) if boxes else 0.0)
+        return near(self.cells, pos, radius, free, skin, boxes, margin if boxes else 0.0)
+
+    def step_view(self, state):
+        """What the step controller's limits read: (the state, its tables by row)."""
+        return state, state.local_tables()
 
     def shadow_reach(self, state) -> float:
         """Largest distance at which a dynamic acting through shadows reaches."""

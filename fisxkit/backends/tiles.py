@@ -215,9 +215,9 @@ def _copy_lists(src, n):
 
 
 @njit(cache=True)
-def _tile_items(start, items, tile_block, tile_owned, gx, gy, count):
-    """Per tile, the items (faces or segments) listed in its owned cells of the global binning,
-    each once, in increasing order: (pointer per tile, items)."""
+def _tile_items(start, items, tile_block, active, gx, gy, count):
+    """Per ``active`` tile, the items (faces or segments) listed in its owned cells of the
+    global binning, each once, in increasing order: (pointer per tile, items)."""
     ntiles = tile_block.shape[0]
     seen = np.full(count, -1, np.int64)
     ptr = np.zeros(ntiles + 1, np.int64)
@@ -228,7 +228,7 @@ def _tile_items(start, items, tile_block, tile_owned, gx, gy, count):
             out = np.empty(ptr[ntiles], np.int64)
             seen[:] = -1
         for t in range(ntiles):
-            if tile_owned[t] == 0:
+            if not active[t]:
                 continue
             m = ptr[t]
             for z in range(tile_block[t, 4], tile_block[t, 5]):
@@ -313,8 +313,8 @@ def _with_far(copies, copy_rows, far_src, base, n):
 
 
 @njit(cache=True)
-def _cell_lists(ptr, items, gstart, gitems, tile_block, tile_cell, tile_org, tile_dims, tile_owned, gx, gy, count):
-    """Per local cell of every tile with particles (owned cells only), the tile's items binned
+def _cell_lists(ptr, items, gstart, gitems, tile_block, tile_cell, tile_org, tile_dims, active, gx, gy, count):
+    """Per local cell of every ``active`` tile (owned cells only), the tile's items binned
     there, as indices into the tiles' item list: (start over all local cells + 1, items)."""
     ntiles = tile_block.shape[0]
     ncell = tile_cell[ntiles]
@@ -327,8 +327,8 @@ def _cell_lists(ptr, items, gstart, gitems, tile_block, tile_cell, tile_org, til
             out = np.empty(start[ncell], np.int64)
             cursor = start[:-1].copy()
         for t in range(ntiles):
-            if tile_owned[t] == 0:
-                continue  # no cells (another rank's tile) or nothing to list
+            if not active[t]:
+                continue  # another rank's tile, or nothing to list
             for e in range(ptr[t], ptr[t + 1]):
                 local[items[e]] = e
             for z in range(tile_block[t, 4], tile_block[t, 5]):
@@ -374,21 +374,25 @@ class Tiling:
 
     def __init__(self, pos, grid: Grid, k, mine=None):
         n = pos.shape[0]
+        mine = np.ones(int(np.prod(tile_counts(grid.dims, k))), np.bool_) if mine is None else mine
+        self.mine = mine
         self.grid, self.k = grid, k
         gx, gy, gz = grid.dims
         cxyz = np.empty((n, 3), np.int64)
         _cell_coords(pos, grid.origin[0], grid.origin[1], grid.origin[2], 1.0 / grid.size, gx, gy, gz, cxyz)
         (self.tile_row, self.tile_rows, self.tile_owned, self.tile_cell, self.tile_dims, self.tile_org,
          self.tile_block, self.src, self.scell, self.cell_lo, self.cell_hi, self.copy_start,
-         self.copy_rows) = _layout(cxyz, k[0], k[1], k[2], gx, gy, gz,
-                                   np.ones(int(np.prod(tile_counts(grid.dims, k))), np.bool_) if mine is None else mine)
+         self.copy_rows) = _layout(cxyz, k[0], k[1], k[2], gx, gy, gz, mine)
         self.rows = len(self.src)
         self.tile_seg = np.zeros((len(self.tile_row), 2), np.int64)
         self.shadow = {}
 
-    def add_geometry(self, tri=None, tri_node=None, seg=None, seg_node=None, reach=0.0, pos=None):
+    def add_geometry(self, tri=None, tri_node=None, seg=None, seg_node=None, reach=0.0, pos=None, pairs=False):
         """Faces (``tri``: (m, 3) state rows) and segments binned into the tiles, grown by
-        ``reach``; their vertices become rows (far rows where a tile lacks them)."""
+        ``reach``; their vertices become rows (far rows where a tile lacks them). Faces go to
+        the tiles with particles (only particles meet them); with cylinder pairs (``pairs``)
+        segments go to every tile of this rank: a pair is counted by the tile of its cell,
+        whether that tile has particles or not."""
         grid = self.grid
         gx, gy, gz = grid.dims
         empty = np.zeros((0, 3), np.int64)
@@ -400,9 +404,10 @@ class Tiling:
             lo, hi = corners.min(axis=1) - reach, corners.max(axis=1) + reach
             ranges = _box_cells(lo, hi, grid.origin[0], grid.origin[1], grid.origin[2], 1.0 / grid.size, gx, gy, gz)
             gstart, gitems = _bin_boxes(ranges, gx, gy, gx * gy * gz)
-            ptr, items = _tile_items(gstart, gitems, self.tile_block, self.tile_owned, gx, gy, len(cells))
+            active = self.mine if (name == "sc" and pairs) else self.tile_owned > 0
+            ptr, items = _tile_items(gstart, gitems, self.tile_block, active, gx, gy, len(cells))
             start, local = _cell_lists(ptr, items, gstart, gitems, self.tile_block, self.tile_cell, self.tile_org,
-                                       self.tile_dims, self.tile_owned, gx, gy, len(cells))
+                                       self.tile_dims, active, gx, gy, len(cells))
             parts[name] = (cells, ptr, items, lo, hi, ranges, start, local)
         fc = parts.get("fc")
         sc = parts.get("sc")
