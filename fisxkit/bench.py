@@ -9,15 +9,31 @@ semi-implicit Euler with dt = 1e-3. Workloads:
 * ``fluid``: repulsion, attraction (h = 2.0) and viscosity: two phases (density, then forces);
 * ``fluid-thermal``: ``fluid`` plus thermal coupling in the same traversals;
 * ``fluid-container``: ``fluid`` held by a closed box of about 2,000 fixed faces (the face
-  contacts run inside the force traversal) instead of the walls controller.
+  contacts run inside the force traversal) instead of the walls controller;
+* ``binders``: the lattice as one soft solid: repulsion, binders to the lattice neighbours and
+  diagonals (bond loops), gravity, walls.
 
-Reported: particle-steps per second over the timed steps (compilation and 10 warm-up steps
-excluded), the mean number of neighbours within 2.0 at the start, and where the time went.
+Every figure is measured beside the hand-written loop of ``fisxkit/yardstick.py`` on the same
+lattice, passes alternated, best of each: the ratio is what the regression gate compares
+(absolute times on a shared machine are not stable; a ratio measured in one run is). Reported:
+particle-steps per second over the timed steps (compilation and 10 warm-up steps excluded),
+the ratio, the mean number of neighbours within 2.0 at the start, the bytes of the arrays per
+particle, and where the time went; ``--start`` adds the time to the first step from a cold
+kernel cache (compilation) and from a warm one.
 """
 from __future__ import annotations
 
+import json
+import os
+import subprocess
+import sys
+import tempfile
 import time
+from datetime import date
 
+import numpy as np
+
+from . import yardstick
 from .timing import table as timing_table
 
 SPACING = 0.9
@@ -34,7 +50,12 @@ WORKLOADS = {
                       "  attraction: {range: 2.0, stiffness: 2.0, rest_density: 3.8}\n"
                       "  viscosity: {}\n"
                       "  thermal: {}"),
+    "binders": ("{radius: 0.5, mass: 1.0}",
+                "  repulsion: {stiffness: 100.0, restitution: 0.5}\n"
+                "  binders: {}"),
 }
+BINDERS = "    binders: {connect: lattice, stiffness: 50.0, damping: 0.2}\n"
+GATE = 0.85  # --compare fails below this fraction of the baseline's ratio
 
 
 def box_yaml(n: int, workload: str = "fluid-box", threads: int = 0, backend: str = "single-scope") -> str:
@@ -71,7 +92,7 @@ nodes:
     jitter: 0.05
     velocity_sigma: 0.1
     transform: {{translate: [{side / 2}, {side / 2}, {side / 2}]}}
-dynamics:
+{BINDERS if workload == "binders" else ""}dynamics:
 {dynamics}
   gravity: {{g: [0, 0, -9.81]}}
 {walls}
@@ -90,48 +111,177 @@ def mean_neighbours(pos, h=2.0) -> float:
     return 2.0 * len(a) / len(pos)
 
 
+def footprint(sim) -> int:
+    """Bytes of the distinct arrays the state, the backend and the stepper hold (a view counts
+    as its base), found through their attributes, dicts and lists."""
+    seen, bases, todo = set(), {}, [sim.state, sim.backend, getattr(sim, "stepper", None)]
+    while todo:
+        obj = todo.pop()
+        if obj is None or id(obj) in seen or isinstance(obj, (str, bytes, int, float, type)):
+            continue
+        seen.add(id(obj))
+        if isinstance(obj, np.ndarray):
+            base = obj
+            while isinstance(base.base, np.ndarray):
+                base = base.base
+            bases[id(base)] = base.nbytes
+        elif isinstance(obj, dict):
+            todo.extend(obj.values())
+        elif isinstance(obj, (list, tuple, set)):
+            todo.extend(obj)
+        elif hasattr(obj, "__dict__") and type(obj).__module__.startswith("fisxkit"):
+            todo.extend(vars(obj).values())
+    return sum(bases.values())
+
+
+def _timed(step, steps):
+    t0 = time.perf_counter()
+    for _ in range(steps):
+        step()
+    return time.perf_counter() - t0
+
+
 def measure(n: int, steps: int = 200, threads: int = 0, repeat: int = 2, warmup: int = 10,
-            workload: str = "fluid-box", backend: str = "single-scope") -> dict:
+            workload: str = "fluid-box", backend: str = "single-scope", reference: bool = True) -> dict:
+    """fisxkit on a workload of n³ particles and (``reference``) the hand-written loop on the
+    fluid-box lattice of the same n, passes alternated; the best pass of each counts."""
     sim = fluid_box(n, threads, workload, backend)
     neighbours = mean_neighbours(sim.positions)  # before the first step: every process holds the whole box
+    hand = yardstick.Yardstick(n) if reference else None
     for _ in range(warmup):
         sim.step()
+        if hand is not None:
+            hand.step()
     sim.timings.clear()
-    best = float("inf")
+    best, best_hand = float("inf"), float("inf")
     for _ in range(repeat):
-        t0 = time.perf_counter()
-        for _ in range(steps):
-            sim.step()
-        best = min(best, time.perf_counter() - t0)
+        best = min(best, _timed(sim.step, steps))
+        if hand is not None:
+            best_hand = min(best_hand, _timed(hand.step, steps))
     N = sim.comm.sum(sim.state.n)  # under mpiexec: over every rank
     best = sim.comm.max(best)  # the slowest rank sets the pace
-    return {"n": n, "particles": N, "steps": steps, "threads": sim.backend.threads, "backend": backend, "seconds": best,
-            "particle_steps_per_second": N * steps / best, "mean_neighbours": neighbours,
-            "timings": dict(sim.timings)}
+    out = {"workload": workload, "n": n, "particles": N, "steps": steps, "threads": sim.backend.threads,
+           "backend": backend, "seconds": best, "particle_steps_per_second": N * steps / best,
+           "mean_neighbours": neighbours, "bytes_per_particle": footprint(sim) / max(sim.state.n, 1),
+           "timings": dict(sim.timings), "decomposition": sim.backend.describe()}
+    if hand is not None:
+        out["reference_per_second"] = hand.n * steps / best_hand
+        out["ratio"] = out["particle_steps_per_second"] / out["reference_per_second"]
+    return out
 
 
-# careful hand-written numba cell list, float64, 2 threads, measured on this machine kind
-# (2026-12-13, docs/performance.md), by particle count
-PEER_HAND_NUMBA = {8000: 2.16e6, 32768: 1.80e6, 125000: 1.84e6}
+def startup(workload: str, n: int) -> dict:
+    """Seconds from a fresh process to the end of its first step: with empty kernel caches
+    (compilation) and then with the caches that run left (a second start)."""
+    code = ("import time; t0 = time.perf_counter(); from fisxkit.bench import fluid_box; "
+            f"s = fluid_box({n}, workload={workload!r}); s.step(); print(time.perf_counter() - t0)")
+    with tempfile.TemporaryDirectory() as tmp:
+        env = dict(os.environ, NUMBA_CACHE_DIR=os.path.join(tmp, "numba"), FISXKIT_CACHE_DIR=os.path.join(tmp, "kernels"))
+        run = [float(subprocess.run([sys.executable, "-c", code], env=env, check=True, capture_output=True,
+                                    text=True).stdout.split()[-1]) for _ in range(2)]
+    return {"cold_start_seconds": run[0], "cached_start_seconds": run[1]}
+
+
+def key(r) -> str:
+    return f"{r['workload']}/{r['particles']}"
+
+
+def compare(results, baseline: dict, say=print) -> bool:
+    """Each ratio against the baseline's; False if any is below ``GATE`` of it."""
+    ok = True
+    say(f"{'workload/N':>22} {'ratio':>7} {'baseline':>9} {'change':>8}")
+    for r in results:
+        base = baseline["ratios"].get(key(r))
+        if base is None:
+            say(f"{key(r):>22} {r['ratio']:>7.2f} {'-':>9} {'(new)':>8}")
+            continue
+        change = r["ratio"] / base
+        ok &= change >= GATE
+        say(f"{key(r):>22} {r['ratio']:>7.2f} {base:>9.2f} {change:>7.0%}{'  REGRESSION' if change < GATE else ''}")
+    return ok
+
+
+def baseline_of(results) -> dict:
+    return {"about": "fisxkit throughput over the hand-written loop of fisxkit/yardstick.py, measured in the "
+                     "same run (fisxkit bench --save); fisxkit bench --compare fails below "
+                     f"{GATE} of these", "date": date.today().isoformat(), "cores": os.cpu_count(),
+            "ratios": {key(r): round(r["ratio"], 3) for r in results}}
+
+
+def read_baseline(path) -> dict:
+    from .files import InputError, decode_utf8, read_bytes
+    try:
+        data = json.loads(decode_utf8(read_bytes(path, "baseline")))
+    except ValueError as exc:
+        raise InputError(f"{path}: not a baseline (JSON from fisxkit bench --save): {exc}") from None
+    if not isinstance(data, dict) or not isinstance(data.get("ratios"), dict) or not all(
+            isinstance(v, (int, float)) and v > 0 for v in data["ratios"].values()):
+        raise InputError(f"{path}: not a baseline: expected {{\"ratios\": {{\"workload/N\": ratio > 0, ...}}}} "
+                         "as fisxkit bench --save writes")
+    return data
+
+
+def plot(results, path):
+    """Throughput against N (log x) for each workload and the hand-written loop."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(figsize=(6.4, 4.0))
+    for workload in dict.fromkeys(r["workload"] for r in results):
+        rows = sorted((r for r in results if r["workload"] == workload), key=lambda r: r["particles"])
+        ax.plot([r["particles"] for r in rows], [r["particle_steps_per_second"] / 1e6 for r in rows], "o-", label=workload)
+    hand = sorted({(r["particles"], r["reference_per_second"]) for r in results if r["workload"] == "fluid-box"})
+    if hand:
+        ax.plot([n for n, _ in hand], [v / 1e6 for _, v in hand], "k--", label="hand-written loop (fluid-box)")
+    ax.set_xscale("log")
+    ax.set_xlabel("particles")
+    ax.set_ylabel("million particle-steps per second")
+    ax.set_ylim(bottom=0)
+    ax.grid(alpha=0.3)
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
 
 
 def main(args) -> int:
     """Under mpiexec every rank runs the workloads (multi-scope) and the first prints."""
     from .comm import world
-    say = print if world().rank == 0 else _silent
-    results = {}
+    rank0 = world().rank == 0
+    say = print if rank0 else _silent
+    baseline = read_baseline(args.compare) if args.compare else None  # a bad file fails before the runs
+    results = []
     for workload in args.workload:
         say(f"workload {workload}, backend {args.backend}")
-        say(f"{'N':>8} {'threads':>7} {'Mpart-steps/s':>14} {'neighbours':>10} {'vs hand numba':>13}")
+        say(f"{'N':>8} {'threads':>7} {'Mpart-steps/s':>14} {'hand loop':>10} {'ratio':>6} {'neighbours':>10} "
+            f"{'B/particle':>10}")
         for n in args.n:
-            r = results[workload, n] = measure(n, args.steps, args.threads, args.repeat, workload=workload,
-                                               backend=args.backend)
-            _report(r, workload, args, say)
+            r = measure(n, args.steps, args.threads, args.repeat, workload=workload, backend=args.backend,
+                        reference=world().size == 1)  # under mpiexec the ranks share the cores: no hand loop beside
+            if args.start:
+                r.update(startup(workload, n))
+            results.append(r)
+            _report(r, args, say)
     for other, what in (("fluid-thermal", "thermal"), ("fluid-container", "a container of faces")):
-        if ("fluid", args.n[-1]) in results and (other, args.n[-1]) in results:
-            a, b = results["fluid", args.n[-1]], results[other, args.n[-1]]
+        a = next((r for r in results if r["workload"] == "fluid" and r["n"] == args.n[-1]), None)
+        b = next((r for r in results if r["workload"] == other and r["n"] == args.n[-1]), None)
+        if a and b:
             extra = (b["seconds"] / b["particles"]) / (a["seconds"] / a["particles"]) - 1
             say(f"{what} adds {extra:.1%} to the time per particle-step of fluid at N = {a['particles']}")
+    if not rank0:
+        return 0
+    if args.json:
+        with open(args.json, "w") as f:
+            json.dump(results, f, indent=1)
+    if args.plot:
+        plot(results, args.plot)
+    if args.save:
+        with open(args.save, "w") as f:
+            json.dump(baseline_of(results), f, indent=1)
+            f.write("\n")
+    if args.compare:
+        if not compare(results, baseline, say):
+            say(f"a ratio fell below {GATE:.0%} of {args.compare}'s")
+            return 1
     return 0
 
 
@@ -139,9 +289,11 @@ def _silent(*args, **kwargs):
     pass
 
 
-def _report(r, workload, args, say=print):
-    peer = PEER_HAND_NUMBA.get(r["particles"]) if workload == "fluid-box" else None
-    ratio = f"{r['particle_steps_per_second'] / peer:>12.2f}x" if peer else f"{'-':>13}"
-    say(f"{r['particles']:>8} {r['threads']:>7} {r['particle_steps_per_second'] / 1e6:>14.3f} "
-          f"{r['mean_neighbours']:>10.1f} {ratio}")
+def _report(r, args, say=print):
+    hand = f"{r['reference_per_second'] / 1e6:>10.3f} {r['ratio']:>5.2f}x" if "ratio" in r else f"{'-':>10} {'-':>6}"
+    say(f"{r['particles']:>8} {r['threads']:>7} {r['particle_steps_per_second'] / 1e6:>14.3f} {hand} "
+        f"{r['mean_neighbours']:>10.1f} {r['bytes_per_particle']:>10.0f}")
+    if "cold_start_seconds" in r:
+        say(f"first step from a cold kernel cache {r['cold_start_seconds']:.1f} s (compilation), "
+            f"from a warm one {r['cached_start_seconds']:.1f} s")
     say(timing_table(r["timings"], r["steps"] * args.repeat, r["particles"]), end="\n\n")

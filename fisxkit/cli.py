@@ -221,15 +221,24 @@ def parser():
     rp.add_argument("--repeats", type=at_least(1), default=2, help="timed runs per setting; the fastest counts")
     rp.add_argument("--frames", type=at_least(1), help="frames to run (default the scene's)")
     rp.set_defaults(fn=_cmd_report)
-    b = sub.add_parser("bench", help="throughput of the fluid-box workloads in particle-steps per second")
+    b = sub.add_parser("bench", help="throughput of the benchmark workloads in particle-steps per second, "
+                                     "beside a hand-written loop; --compare gates regressions")
     b.add_argument("--n", type=at_least(2), nargs="+", default=[50], help="particles per box edge (N = n^3)")
     b.add_argument("--steps", type=at_least(1), default=200)
     b.add_argument("--threads", type=at_least(0), default=0, help="0: all cores")
-    b.add_argument("--repeat", type=at_least(1), default=2, help="timed passes; the best is reported")
+    b.add_argument("--repeat", type=at_least(1), default=2, help="timed passes of each side, alternated; the best counts")
     b.add_argument("--backend", default="single-scope", choices=["single-scope", "multi-scope"])
-    b.add_argument("--workload", nargs="+", default=["fluid-box"], choices=["fluid-box", "fluid", "fluid-thermal", "fluid-container"],
+    b.add_argument("--workload", nargs="+", default=["fluid-box"],
+                   choices=["fluid-box", "fluid", "fluid-thermal", "fluid-container", "binders"],
                    help="fluid-box: the yardstick; fluid: repulsion + attraction + viscosity (two phases); "
-                        "fluid-thermal: fluid plus thermal; fluid-container: fluid in a box of about 2,000 faces")
+                        "fluid-thermal: fluid plus thermal; fluid-container: fluid in a box of about 2,000 faces; "
+                        "binders: the lattice as a solid of binders")
+    b.add_argument("--start", action="store_true", help="also time the first step from a cold and a warm kernel cache")
+    b.add_argument("--compare", metavar="BASELINE", help="exit 1 if a ratio to the hand-written loop falls below "
+                   "0.85 of the baseline's (a file from --save)")
+    b.add_argument("--save", metavar="BASELINE", help="write the measured ratios as a baseline")
+    b.add_argument("--json", metavar="FILE", help="write every figure measured")
+    b.add_argument("--plot", metavar="PNG", help="draw throughput against N")
     b.set_defaults(fn=_cmd_bench)
     rd = sub.add_parser("render", help="draw a run's frames off-screen to PNG (spheres or fluid surface), "
                                        "and a movie")

@@ -76,9 +76,17 @@ def emit_unit_vector(w, depth, below, fallback):
     w(depth + 1, f"ux, uy, uz = {fallback}")
 
 
-def emit_pair_geometry(w, depth, need, jidx, fallback_cmp, vel="s_velocity"):
-    # coincident particles: a direction fixed by their ids, opposite for the two
-    emit_unit_vector(w, depth, "0.0", f"(1.0 if {fallback_cmp} else -1.0), 0.0, 0.0")
+def emit_pair_geometry(w, depth, need, jidx, fallback_cmp, vel="s_velocity", selects=False):
+    """d, the unit vector (coincident particles: a direction fixed by their ids, opposite for
+    the two) and, if needed, the relative velocity; ``selects``: without branches."""
+    if selects:
+        w(depth, "d = np.sqrt(d2)")
+        w(depth, "inv_d = 1.0 / d if d > 0.0 else 0.0")
+        w(depth, f"ux = dx * inv_d if d > 0.0 else (1.0 if {fallback_cmp} else -1.0)")
+        w(depth, "uy = dy * inv_d")
+        w(depth, "uz = dz * inv_d")
+    else:
+        emit_unit_vector(w, depth, "0.0", f"(1.0 if {fallback_cmp} else -1.0), 0.0, 0.0")
     if need & DV:
         w(depth, f"dvx = vix - {vel}[{jidx}, 0]")
         w(depth, f"dvy = viy - {vel}[{jidx}, 1]")
@@ -86,23 +94,39 @@ def emit_pair_geometry(w, depth, need, jidx, fallback_cmp, vel="s_velocity"):
         w(depth, "vn = dvx * ux + dvy * uy + dvz * uz")
 
 
-def emit_terms(w, depth, terms, outputs, side_vars, guard):
-    """Call every term; sum contributions per output into p_<out><comp>."""
+def speculative(t) -> bool:
+    """Whether a term may be evaluated outside its reach and its result discarded: its
+    functions are plain Python, jitted here with numpy's error model (no exception, only a
+    value the select drops); a function the plugin jitted itself keeps its branch."""
+    module = t.bound.module
+    return not any(hasattr(getattr(module, name, None), "py_func") for name in (t.stage.function, t.stage.reach))
+
+
+def emit_terms(w, depth, terms, outputs, side_vars, guard, mask=None):
+    """Call every term; sum contributions per output into p_<out><comp>. ``guard``: each
+    term only within its reach; with ``mask`` (a boolean expression: the pair counts), a
+    speculative term is evaluated for every pair and selected by mask and reach, without a
+    branch (a branch a CPU mispredicts costs more than the term)."""
     for o in outputs:
         for comp in components(o.shape):
             w(depth, f"p_{o.name}{comp} = 0.0")
     for t in terms:
+        rargs = ", ".join(arg_expr(t, a, side_vars) for a in t.reach_args)
+        if guard and mask is not None and speculative(t):
+            w(depth, f"k{t.key}_ = {mask} & (d < _reach{t.key}({rargs}))")
+            emit_call(w, depth, t, ", ".join(arg_expr(t, a, side_vars) for a in t.args), select=f"k{t.key}_")
+            continue
         inner = depth
         if guard:
-            rargs = ", ".join(arg_expr(t, a, side_vars) for a in t.reach_args)
-            w(depth, f"if d < _reach{t.key}({rargs}):")
+            w(depth, f"if {mask + ' and ' if mask else ''}d < _reach{t.key}({rargs}):")
             inner = depth + 1
         emit_call(w, inner, t, ", ".join(arg_expr(t, a, side_vars) for a in t.args))
 
 
-def emit_call(w, depth, t, args):
+def emit_call(w, depth, t, args, select=None):
     """``result = kernel(args)``, unpacked per output (one value or 3-tuple each; a tuple of
-    them for several outputs), then added to the pair sums ``p_<output>``."""
+    them for several outputs), then added to the pair sums ``p_<output>`` (only where
+    ``select`` holds, when given)."""
     targets = []
     for o in t.outputs:
         comps = [f"r{t.key}_{o.name}{c}" for c in components(o.shape)]
@@ -113,7 +137,8 @@ def emit_call(w, depth, t, args):
     w(depth, f"{lhs} = _f{t.key}({args})")
     for o in t.outputs:
         for c in components(o.shape):
-            w(depth, f"p_{o.name}{c} += r{t.key}_{o.name}{c}")
+            value = f"r{t.key}_{o.name}{c}"
+            w(depth, f"p_{o.name}{c} += {value if select is None else f'{value} if {select} else 0.0'}")
 
 
 def side_vars(plan, names, idx, suffix, arr="s_"):

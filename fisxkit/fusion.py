@@ -18,9 +18,9 @@ it), is kept in the kernel cache (``fisxkit/cache.py``: folders only the user ca
 ``cache=True`` works: a second run of the scene loads machine code from numba's cache.
 
 Traversal: when every output of a phase has a reaction rule (Newton's third law: ``opposite``;
-a symmetric sum: ``equal``), each pair is visited once (half stencil) and the partner's share
-goes to a per-chunk buffer, reduced after the loop: race-free and deterministic. Otherwise each
-particle visits all its neighbours and writes only its own accumulator.
+a symmetric sum: ``equal``), each pair is visited once (a half list, or a half stencil in a
+tile) and the partner's share is written in a race-free order (fisxkit/pairgen.py).
+Otherwise each particle visits all its neighbours and writes only its own accumulator.
 """
 from __future__ import annotations
 
@@ -190,7 +190,7 @@ def _bond_source(w, plan, t, tables):
     sig = ["n", "bond_start", "bond_other", "bond_row"] + fields + [f"t_{c}" for c in cols] + [f"P{t.index}"] + [o.name for o in outputs]
     w(0, f"ARGS_bond{t.key} = {tuple(sig)!r}")
     w(0)
-    w(0, "@njit(parallel=True, cache=True, fastmath=True)")
+    w(0, "@njit(parallel=True, cache=True, fastmath=True, error_model='numpy')")
     w(0, f"def bond{t.key}({', '.join(sig)}):")
     unpack_params(w, 1, plan, [t])
     w(1, "for i in prange(n):")
@@ -239,7 +239,7 @@ def _body_source(w, plan, terms):
         [o.name for o in outputs]
     w(0, f"ARGS_bodies = {tuple(sig)!r}")
     w(0)
-    w(0, "@njit(parallel=True, cache=True, fastmath=True)")
+    w(0, "@njit(parallel=True, cache=True, fastmath=True, error_model='numpy')")
     w(0, f"def bodies({', '.join(sig)}):")
     unpack_params(w, 1, plan, terms)
     w(1, "for i in prange(n):")
@@ -270,7 +270,7 @@ def _advance_source(w, plan, t):
     sig = ["n", "dt"] + [f"f_{f}" for f in dict.fromkeys(reads + targets)] + [f"P{t.index}"]
     w(0, f"ARGS_advance{t.key} = {tuple(sig)!r}")
     w(0)
-    w(0, "@njit(parallel=True, cache=True, fastmath=True)")
+    w(0, "@njit(parallel=True, cache=True, fastmath=True, error_model='numpy')")
     w(0, f"def advance{t.key}({', '.join(sig)}):")
     unpack_params(w, 1, plan, [t])
     w(1, "for i in prange(n):")
@@ -291,7 +291,7 @@ def generate(plan: Plan, tables) -> str:
     w(0)
     w(0)
     w(0, "def _jit(fn):")
-    w(1, "return fn if hasattr(fn, 'py_func') else njit(fastmath=True)(fn)  # plain plugin functions are jitted here")
+    w(1, "return fn if hasattr(fn, 'py_func') else njit(fastmath=True, error_model='numpy')(fn)  # plain plugin functions are jitted here")
     w(0)
     w(0)
     terms = [t for ts in plan.phases.values() for t in ts] + plan.bonds + plan.bodies

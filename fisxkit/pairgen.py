@@ -5,11 +5,15 @@ scope, and the drivers that schedule scopes over threads.
 ``[i0, i1)`` of sorted arrays (``s_position`` ...), whose cell ``scell[i]`` is a cell of a
 local grid of ``nx * ny * nz`` cells starting at ``cb`` in ``cell_lo``/``cell_hi`` (the rows of
 each cell). It adds each outer row's own share to ``own_<out>[dest[i]]`` and, in a half
-traversal, the partner's share (and the shadow vertices') to ``buf_<out>[j]``. It never owns a
-parallel loop: the drivers do.
+traversal, the partner's share to ``buf_<out>[j]`` and the shadow vertices' to
+``vbuf_<out>[vslot[row]]``. ``_list_phase<P>(i0, i1, nb_start, nb_end, nb_items, scell, ...)``
+is the same body over neighbour lists (fisxkit/backends/verlet.py) instead of the stencil.
+Neither owns a parallel loop: the drivers do.
 
-* ``phase<P>`` (``single-scope``): the whole state as one grid; chunks of the sorted rows in
-  parallel, each with its own buffer (``buf_<out>[k]``), reduced after the loop.
+* ``phase<P>`` (``single-scope``): ``_list_phase<P>`` over chunks of the sorted rows, each at
+  least the lists' span long, in two colours (even chunks in parallel, then odd), writing the
+  sorted sums ``so_<out>`` directly; shadow reactions into a buffer per chunk over the
+  vertices only; then the buffers and the sorted sums into the state's rows.
 * ``tiles_phase<P>`` (``multi-scope``): one call per tile, tiles in parallel; every tile's
   rows (owned first, then its halo) are its own copies, so tiles write disjoint rows; the
   backend then adds every copy's accumulator to its particle, in a fixed order.
@@ -21,7 +25,7 @@ counted only inside the scope's block of cells.
 from __future__ import annotations
 
 from .emit import (DV, components, emit_pair_geometry, emit_separation, emit_terms, emit_unit_vector,
-                   field_reads, geometry_needed, side_vars, unpack_params)
+                   field_reads, geometry_needed, side_vars, speculative, unpack_params)
 
 HALF_STENCIL = [(0, 0, 0), (1, 0, 0), (-1, 1, 0), (0, 1, 0), (1, 1, 0)] + [
     (x, y, 1) for y in (-1, 0, 1) for x in (-1, 0, 1)]
@@ -64,6 +68,9 @@ class _Phase:
         self.shadow = shadow
         self.own = [f"own_{o.name}" for o in self.outputs]
         self.buf = [f"buf_{o.name}" for o in self.outputs] if self.half else []
+        # shadow reactions go to the vertices' slots (``vslot[row]``) of ``vbuf_<out>``
+        self.vslot = ["vslot"] if self.kinds else []
+        self.vbuf = [f"vbuf_{o.name}" for o in self.outputs] if self.kinds else []
         self.data = ["rc2"] + self.sorted + self.params + self.shadow  # what every scope call passes on
 
 
@@ -73,7 +80,7 @@ def _phase_source(w, plan, phase):
     w(0, f"GATHER_phase{phase} = {tuple(ph.gathered)!r}")
     w(0, f"HALF_phase{phase} = {ph.half!r}")
     w(0)
-    w(0, "@njit(parallel=True, cache=True, fastmath=True)")
+    w(0, "@njit(parallel=True, cache=True, fastmath=True, error_model='numpy')")
     w(0, f"def gather_phase{phase}(order, {', '.join(ph.gathered)}, {', '.join(ph.sorted)}):")
     w(1, "for s in prange(order.shape[0]):")
     w(2, "o = order[s]")
@@ -85,73 +92,45 @@ def _phase_source(w, plan, phase):
                 w(2, f"s_{f}[s, {k}] = {f}[o, {k}]")
     w(0)
     w(0)
-    _scope_source(w, plan, phase, ph)
+    _scope_source(w, plan, phase, ph, listed=False)
+    _scope_source(w, plan, phase, ph, listed=True)
     pairs = "cylinder_pairs" in ph.kinds
     if pairs:
         _pairs_source(w, plan, phase, ph)
     data = ", ".join(ph.data)
-
-    # single-scope: chunks of the sorted rows; with reactions, a buffer per chunk, reduced after
-    chunk_bufs = [f"chunk_{o.name}" for o in ph.outputs] if ph.half else []
-    sig = (["n", "nchunks", "order", "ident", "scell", "cell_lo", "cell_hi", "nx", "ny", "nz"] + ph.data +
-           chunk_bufs + out_args)
-    w(0, f"ARGS_phase{phase} = {tuple(sig)!r}")
-    w(0)
-    w(0, "@njit(parallel=True, cache=True, fastmath=True)")
-    w(0, f"def phase{phase}({', '.join(sig)}):")
-    w(1, "for k in prange(nchunks):")
-    if ph.half:
-        targets = ", ".join(f"chunk_{o.name}[k]" for o in ph.outputs)
-        w(2, f"_scope_phase{phase}(k * n // nchunks, (k + 1) * n // nchunks, 0, nx, ny, nz, scell, cell_lo, cell_hi, "
-             f"{data}, ident, {targets}, {targets})")
-    else:
-        w(2, f"_scope_phase{phase}(k * n // nchunks, (k + 1) * n // nchunks, 0, nx, ny, nz, scell, cell_lo, cell_hi, "
-             f"{data}, order, {', '.join(out_args)})")
-    if pairs:
-        targets = ", ".join(f"chunk_{o.name}[k]" for o in ph.outputs)
-        w(1, "m = seg.shape[0]")
-        w(1, "for k in prange(nchunks):")
-        w(2, f"_scope_pairs{phase}(k * m // nchunks, (k + 1) * m // nchunks, 0, 0, 0, 0, nx, ny, nz, 0, nx, 0, ny, 0, nz, "
-             f"{data}, {targets})")
-    if ph.half:
-        w(1, "for s in prange(n):")
-        w(2, "o = order[s]")
-        for o in ph.outputs:
-            for comp in components(o.shape):
-                sub = f", {comp[1:]}" if comp else ""
-                w(2, "acc = 0.0")
-                w(2, "for k in range(nchunks):")
-                w(3, f"acc += chunk_{o.name}[k, s{sub}]")
-                w(3, f"chunk_{o.name}[k, s{sub}] = 0.0")
-                w(2, f"{o.name}[o{sub}] += acc")
-    w(0)
-    w(0)
+    _list_driver(w, plan, phase, ph, data, pairs)
 
     # multi-scope: one scope per tile, tiles in parallel, each writing only its own rows
     sig = list(TILE_ARGS) + ["ident", "scell", "cell_lo", "cell_hi"] + ph.data + ph.own
     w(0, f"ARGS_tiles_phase{phase} = {tuple(sig)!r}")
     w(0)
-    w(0, "@njit(parallel=True, cache=True, fastmath=True)")
+    w(0, "@njit(parallel=True, cache=True, fastmath=True, error_model='numpy')")
     w(0, f"def tiles_phase{phase}({', '.join(sig)}):")
     w(1, "for t in prange(ntiles):")
     w(2, "r0 = tile_row[t]")
     own = ", ".join(ph.own)
+    vert = f", ident, {own}" if ph.kinds else ""  # a tile's vertex rows are its own copies
     w(2, f"_scope_phase{phase}(r0, r0 + tile_owned[t], tile_cell[t], tile_dims[t, 0], tile_dims[t, 1], tile_dims[t, 2], "
-         f"scell, cell_lo, cell_hi, {data}, ident, {own}{', ' + own if ph.half else ''})")
+         f"scell, cell_lo, cell_hi, {data}, ident, {own}{', ' + own if ph.half else ''}{vert})")
     if pairs:
         w(2, f"_scope_pairs{phase}(tile_seg[t, 0], tile_seg[t, 1], tile_cell[t], tile_org[t, 0], tile_org[t, 1], "
              f"tile_org[t, 2], tile_dims[t, 0], tile_dims[t, 1], tile_dims[t, 2], tile_block[t, 0], tile_block[t, 1], "
-             f"tile_block[t, 2], tile_block[t, 3], tile_block[t, 4], tile_block[t, 5], {data}, {own})")
+             f"tile_block[t, 2], tile_block[t, 3], tile_block[t, 4], tile_block[t, 5], {data}, ident, {own})")
     w(0)
     w(0)
 
 
-def _scope_source(w, plan, phase, ph):
-    """The traversal of one scope's outer rows [i0, i1)."""
-    sig = ["i0", "i1", "cb", "nx", "ny", "nz", "scell", "cell_lo", "cell_hi"] + ph.data + ["dest"] + ph.own + ph.buf
-    w(0, "@njit(cache=True, fastmath=True)")
-    w(0, f"def _scope_phase{phase}({', '.join(sig)}):")
-    w(1, "nxy = nx * ny")
+def _scope_source(w, plan, phase, ph, listed):
+    """The traversal of one scope's outer rows [i0, i1): over the cells of the stencil, or
+    (``listed``) over each row's neighbour list ``nb_items[nb_start[i]:nb_end[i]]``."""
+    where = ["nb_start", "nb_end", "nb_items", "scell"] if listed else ["cb", "nx", "ny", "nz", "scell", "cell_lo", "cell_hi"]
+    sig = ["i0", "i1"] + where + ph.data + ["dest"] + ph.own + ph.buf + ph.vslot + ph.vbuf
+    w(0, "@njit(cache=True, fastmath=True, error_model='numpy')")
+    w(0, f"def _{'list' if listed else 'scope'}_phase{phase}({', '.join(sig)}):")
+    if listed:
+        w(1, "cb = 0")
+    else:
+        w(1, "nxy = nx * ny")
     i_lines, i_vars = side_vars(plan, ph.reads, "i", "_i")
     j_lines, j_vars = side_vars(plan, ph.reads, "j", "_j")
     side = {**i_vars, **j_vars}
@@ -179,33 +158,48 @@ def _scope_source(w, plan, phase, ph):
         for comp in components(o.shape):
             w(d, f"a_{o.name}{comp} = 0.0")
     w(d, "c = scell[i]")
-    w(d, "cz = c // nxy")
-    w(d, "cy = (c - cz * nxy) // nx")
-    w(d, "cx = c - cz * nxy - cy * nx")
-    w(d, f"for t in range({stencil}.shape[0]):")
-    w(d + 1, f"qx = cx + {stencil}[t, 0]")
-    w(d + 1, f"qy = cy + {stencil}[t, 1]")
-    w(d + 1, f"qz = cz + {stencil}[t, 2]")
-    w(d + 1, "if qx < 0 or qx >= nx or qy < 0 or qy >= ny or qz < 0 or qz >= nz:")
-    w(d + 2, "continue")
-    w(d + 1, "q = cb + qx + nx * (qy + ny * qz)")
-    w(d + 1, "j0 = cell_lo[q]")
-    if ph.half:
-        w(d + 1, "if t == 0:")
-        w(d + 2, "j0 = i + 1")
-    w(d + 1, "for j in range(j0, cell_hi[q]):")
-    dd = d + 2
-    if not ph.half:
+    if listed:
+        w(d, "for e_ in range(nb_start[i], nb_end[i]):")
+        w(d + 1, "j = nb_items[e_]")
+        dd = d + 1
+    else:
+        w(d, "cz = c // nxy")
+        w(d, "cy = (c - cz * nxy) // nx")
+        w(d, "cx = c - cz * nxy - cy * nx")
+        w(d, f"for t in range({stencil}.shape[0]):")
+        w(d + 1, f"qx = cx + {stencil}[t, 0]")
+        w(d + 1, f"qy = cy + {stencil}[t, 1]")
+        w(d + 1, f"qz = cz + {stencil}[t, 2]")
+        w(d + 1, "if qx < 0 or qx >= nx or qy < 0 or qy >= ny or qz < 0 or qz >= nz:")
+        w(d + 2, "continue")
+        w(d + 1, "q = cb + qx + nx * (qy + ny * qz)")
+        w(d + 1, "j0 = cell_lo[q]")
+        if ph.half:
+            w(d + 1, "if t == 0:")
+            w(d + 2, "j0 = i + 1")
+        w(d + 1, "for j in range(j0, cell_hi[q]):")
+        dd = d + 2
+    if not ph.half and not listed:  # a full list never names the row itself
         w(dd, "if j == i:")
         w(dd + 1, "continue")
-    emit_separation(w, dd, "s_position[j, 0]", "s_position[j, 1]", "s_position[j, 2]", "rc2")
+    # no branch on the cutoff (a list holds a third more pairs than the cutoff: the CPU would
+    # mispredict it): pairs beyond it, or of a geometry vertex and another node (they meet
+    # through the shadow instead), are masked out of every term
+    w(dd, "dx = xi - s_position[j, 0]")
+    w(dd, "dy = yi - s_position[j, 1]")
+    w(dd, "dz = zi - s_position[j, 2]")
+    w(dd, "d2 = dx * dx + dy * dy + dz * dz")
     if geometry:
-        w(dd, "if (geom_i_ or s_geom_node[j] >= 0) and node_i_ != s_node[j]:")
-        w(dd + 1, "continue  # a geometry vertex: the pair meets through the shadow instead")
-    emit_pair_geometry(w, dd, ph.need, "j", "id_i_ < s_id[j]")
+        w(dd, "in_ = (d2 < rc2) & ((node_i_ == s_node[j]) | ((geom_i_ | (s_geom_node[j] >= 0)) == False))")
+    else:
+        w(dd, "in_ = d2 < rc2")
+    if not all(speculative(t) for t in ph.terms):
+        w(dd, "if not in_:")
+        w(dd + 1, "continue")
+    emit_pair_geometry(w, dd, ph.need, "j", "id_i_ < s_id[j]", selects=True)
     for line in j_lines:
         w(dd, line)
-    emit_terms(w, dd, ph.terms, ph.outputs, side, guard=True)
+    emit_terms(w, dd, ph.terms, ph.outputs, side, guard=True, mask="in_")
     for o in ph.outputs:
         for comp in components(o.shape):
             w(dd, f"a_{o.name}{comp} += p_{o.name}{comp}")
@@ -264,9 +258,9 @@ def _emit_contact(w, d, plan, ph, i_ranks, i_weights, j_ranks, j_weights, fallba
                 w(d, f"a_{o.name}{comp} += p_{o.name}{comp}")
             else:
                 for r, wt in zip(i_ranks, i_weights):
-                    w(d, f"buf_{o.name}[{r}{sub}] += {wt} * p_{o.name}{comp}")
+                    w(d, f"vbuf_{o.name}[vslot[{r}]{sub}] += {wt} * p_{o.name}{comp}")
             for r, wt in zip(j_ranks, j_weights):
-                w(d, f"buf_{o.name}[{r}{sub}] {same} {wt} * p_{o.name}{comp}")
+                w(d, f"vbuf_{o.name}[vslot[{r}]{sub}] {same} {wt} * p_{o.name}{comp}")
 
 
 def _emit_shadow(w, d, plan, ph, kind):
@@ -315,8 +309,8 @@ def _pairs_source(w, plan, phase, ph):
     coordinates), when that cell lies in the scope's block [bx0, bx1) x [by0, by1) x [bz0, bz1);
     the scope's cell (x, y, z) is ``cb`` + the local index from its origin (ox, oy, oz)."""
     sig = (["A0", "A1", "cb", "ox", "oy", "oz", "nx", "ny", "nz", "bx0", "bx1", "by0", "by1", "bz0", "bz1"] + ph.data +
-           ph.buf)
-    w(0, "@njit(cache=True, fastmath=True)")
+           ph.vslot + ph.vbuf)
+    w(0, "@njit(cache=True, fastmath=True, error_model='numpy')")
     w(0, f"def _scope_pairs{phase}({', '.join(sig)}):")
     unpack_params(w, 1, plan, ph.terms)
     for kind, index in ph.kinds.items():
@@ -359,5 +353,60 @@ def _pairs_source(w, plan, phase, ph):
     w(d, "if d2 >= sh2:")
     w(d + 1, "continue")
     _emit_contact(w, d, plan, ph, ["ra0", "ra1"], ["ws", "ss"], ["rb0", "rb1"], ["wt", "tt"], "(1.0, 0.0, 0.0)")
+    w(0)
+    w(0)
+
+
+def _list_driver(w, plan, phase, ph, data, pairs):
+    """``phase<P>`` of ``single-scope``: the rows cut into chunks (``chunk``: their bounds, each
+    chunk at least the lists' span long), the chunks of one colour in parallel. In a half
+    traversal a chunk writes its own rows and rows less than a span after them, so the even
+    chunks, then the odd ones, write disjoint rows of the sorted accumulators ``so_<out>``
+    directly; shadow reactions go to a buffer per chunk over the vertices only. Then the
+    vertex buffers are added in chunk order and the sorted sums go to the state's rows."""
+    outs = [o.name for o in ph.outputs]
+    so = [f"so_{o}" for o in outs]
+    vert = ["vrows"] + [f"chunk_vbuf_{o}" for o in outs] if ph.kinds else []
+    sig = ["n", "nchunks", "chunk", "order", "ident", "nb_start", "nb_end", "nb_items", "scell", "nx", "ny", "nz"] + \
+        ph.data + so + ph.vslot + vert + outs
+    w(0, f"ARGS_phase{phase} = {tuple(sig)!r}")
+    w(0)
+    w(0, "@njit(parallel=True, cache=True, fastmath=True, error_model='numpy')")
+    w(0, f"def phase{phase}({', '.join(sig)}):")
+    targets = ", ".join(so)
+    vtargets = ", vslot, " + ", ".join(f"chunk_vbuf_{o}[k]" for o in outs) if ph.kinds else ""
+    call = (f"_list_phase{phase}(chunk[k], chunk[k + 1], nb_start, nb_end, nb_items, scell, {data}, ident, "
+            f"{targets}{', ' + targets if ph.half else ''}{vtargets})")
+    if ph.half:
+        w(1, "for colour in range(2):")
+        w(2, "for kk in prange((nchunks + 1 - colour) // 2):")
+        w(3, "k = 2 * kk + colour")
+        w(3, call)
+    else:
+        w(1, "for k in prange(nchunks):")
+        w(2, call)
+    if pairs:
+        w(1, "m = seg.shape[0]")
+        w(1, "for k in prange(nchunks):")
+        w(2, f"_scope_pairs{phase}(k * m // nchunks, (k + 1) * m // nchunks, 0, 0, 0, 0, nx, ny, nz, 0, nx, 0, ny, 0, nz, "
+             f"{data}{vtargets})")
+    if ph.kinds:
+        w(1, "for v in prange(vrows.shape[0]):")
+        w(2, "s = vrows[v]")
+        for o in ph.outputs:
+            for comp in components(o.shape):
+                sub = f", {comp[1:]}" if comp else ""
+                w(2, "acc = 0.0")
+                w(2, "for k in range(nchunks):")
+                w(3, f"acc += chunk_vbuf_{o.name}[k, v{sub}]")
+                w(3, f"chunk_vbuf_{o.name}[k, v{sub}] = 0.0")
+                w(2, f"so_{o.name}[s{sub}] += acc")
+    w(1, "for s in prange(n):")
+    w(2, "o = order[s]")
+    for o in ph.outputs:
+        for comp in components(o.shape):
+            sub = f", {comp[1:]}" if comp else ""
+            w(2, f"{o.name}[o{sub}] += so_{o.name}[s{sub}]")
+            w(2, f"so_{o.name}[s{sub}] = 0.0")
     w(0)
     w(0)

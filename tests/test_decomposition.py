@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from conftest import MIXED, scene
+from fisxkit.backends import single_scope
 
 BACKENDS = {"single": "{type: single-scope}", "tiles-1": "{type: multi-scope, tiles: [1, 1, 1]}",
             "tiles-8": "{type: multi-scope, tiles: [2, 2, 2]}", "tiles-27": "{type: multi-scope, tiles: [3, 3, 3]}"}
@@ -46,9 +47,10 @@ def test_multi_scope_matches_single_scope(reference, name):
 
 
 @pytest.mark.parametrize("name", ["single", "tiles-27"])
-def test_results_do_not_depend_on_the_thread_count(name):
+def test_results_do_not_depend_on_the_thread_count(name, monkeypatch):
     if numba.config.NUMBA_NUM_THREADS < 2:
         pytest.skip("one core")
+    monkeypatch.setattr(single_scope, "SERIAL_BELOW", 0)  # the scene is small: run it on the threads anyway
     a, b = run(BACKENDS[name], threads=1, frames=3), run(BACKENDS[name], threads=2, frames=3)
     assert a.backend.threads == 1 and b.backend.threads == 2
     for field in a.state.arrays:

@@ -1,5 +1,7 @@
-"""``single-scope``: one index space (particle i stays at index i), a cell list rebuilt every
-step over spatially sorted copies of the fields a phase reads, fused kernels per phase."""
+"""``single-scope``: one index space (particle i stays at index i); Verlet lists with a skin
+over a cell-sorted order, rebuilt only when a particle has moved half the skin; each step the
+fields a phase reads are copied into that order, the fused kernels run over the lists and
+their sums go back to the state's rows."""
 from __future__ import annotations
 
 import time
@@ -15,6 +17,10 @@ from ..state import PARTICLE_COLUMNS
 from ..timing import Timings
 from .base import Backend
 from .cells import CellList, bin_boxes, near, vertex_lists
+from .verlet import NeighbourList, Verlet
+
+MAX_CHUNKS = 64  # chunks of rows per phase: a fixed number (not the thread count), so sums do not depend on it
+SERIAL_BELOW = 4096  # particles: fewer run on one thread (thread start-up costs more than the work)
 
 
 class SingleScope(Backend):
@@ -27,8 +33,11 @@ class SingleScope(Backend):
         threads = params.get("threads") or max(numba.config.NUMBA_NUM_THREADS // local_ranks(), 1)
         numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
         self.threads = numba.get_num_threads()
-        self.nchunks = max(8, self.threads)
+        self.float32 = params.get("precision", "float64") == "float32"
+        self.verlet = Verlet(params.get("skin", 0.1))
         self.plan = fusion.plan(model, state)
+        self.lists = {half: NeighbourList(half) for half in {self.plan.half(p) for p in self.plan.phases}}
+        self.nchunks, self.chunk = 1, np.zeros(2, np.int64)
         self.kernels = fusion.compile_module(self.plan, state.tables)
         self.cells = CellList()
         self.timings = Timings()
@@ -42,7 +51,8 @@ class SingleScope(Backend):
         self.kinds = {k for ks in self.plan.shadows.values() for k in ks}
         self.static = {}  # per-particle arrays the kernels read that are not state fields
         self._sorted = {}
-        self._buffers = {}
+        self._buffers = {}  # per output: its sums over the sorted rows
+        self._vertices = {}  # shadows: vertex slot per sorted row, the slots' rows, per-chunk buffers
         self._identity = np.zeros(0, np.int64)
         self._rows = None  # (capacity, the tables' particle rows) the row-indexed structures were built for
         self.particles_changed(state)
@@ -64,16 +74,17 @@ class SingleScope(Backend):
         self.size_buffers(state, cap)
 
     def size_buffers(self, state, cap):
-        """The sorted copies and per-chunk buffers of the traversal, for ``cap`` rows."""
+        """The sorted copies (float32 for real fields when ``precision: float32``) and sorted
+        sums of the traversal, for ``cap`` rows."""
         for phase, terms in self.plan.phases.items():
             for f in getattr(self.kernels, f"GATHER_phase{phase}"):
                 arr = self.static[f] if f in self.static else state._store[f]
+                dtype = np.float32 if self.float32 and arr.dtype == np.float64 else arr.dtype
                 if f not in self._sorted or len(self._sorted[f]) != cap:
-                    self._sorted[f] = np.empty((cap,) + arr.shape[1:], arr.dtype)
-            if getattr(self.kernels, f"HALF_phase{phase}"):
-                for o in self.plan.outputs(terms):
-                    if o.name not in self._buffers or self._buffers[o.name].shape[1] != cap:
-                        self._buffers[o.name] = np.zeros((self.nchunks, cap) + tuple(o.shape))
+                    self._sorted[f] = np.empty((cap,) + arr.shape[1:], dtype)
+            for o in self.plan.outputs(terms):
+                if o.name not in self._buffers or len(self._buffers[o.name]) != cap:
+                    self._buffers[o.name] = np.zeros((cap,) + tuple(o.shape))
 
     def index_rows(self, tables, rows, fixed):
         """What is indexed by row, from ``tables`` whose particle columns are rows (of ``rows``,
@@ -113,7 +124,8 @@ class SingleScope(Backend):
         if not self._shadow:
             return {}
         out = dict(self._shadow, rank=self.cells.rank, sh2=reach * reach)
-        grid = (self.cells.dims, self.cells.size, tuple(self.cells.origin), reach)
+        slack = self._slack(reach)
+        grid = (self.cells.dims, self.cells.size, tuple(self.cells.origin), reach, slack)
         for verts, prefix in (("tri", "fc"), ("seg", "sc")):
             if verts not in self._shadow:
                 continue
@@ -121,11 +133,16 @@ class SingleScope(Backend):
             if cached is None or cached[0] != grid or not self._static_geometry[verts]:
                 corners = (state.position if pos is None else pos)[self._shadow[verts]]
                 lo, hi = corners.min(axis=1) - reach, corners.max(axis=1) + reach
-                start, items, ranges = bin_boxes(self.cells, lo, hi)
+                start, items, ranges = bin_boxes(self.cells, lo - slack, hi + slack)
                 cached = self._binned[prefix] = (grid, {f"{prefix}_start": start, f"{prefix}_items": items,
                                                         f"{prefix}_ranges": ranges, f"{prefix}_lo": lo, f"{prefix}_hi": hi})
             out.update(cached[1])
         return out
+
+    def _slack(self, reach) -> float:
+        """How far a particle may be from the cell it was sorted into: half the lists' skin
+        (``reach``: the dynamics' whose boxes are binned)."""
+        return 0.5 * self.verlet.skin * reach if self.lists else 0.0
 
     def near(self, state, skin) -> np.ndarray:
         """Free particles within (1 + skin) contact distance of another particle, or of a face or
@@ -172,6 +189,7 @@ class SingleScope(Backend):
         return state.arrays
 
     def forces(self, state):
+        numba.set_num_threads(1 if state.n < SERIAL_BELOW else self.threads)
         t0 = time.perf_counter()
         for name in self.accumulators:
             state.arrays[name].fill(0.0)
@@ -185,28 +203,50 @@ class SingleScope(Backend):
         n = state.n
         k = self.kernels
         rc = self.reach(state)
-        self.cells.build(state.position, rc)
+        if self.verlet.stale(state.position, rc, state.generation):
+            self._rebuild(state, rc)
+            t0 = self.timings.tick("neighbour lists (rebuilds)", t0)
         shadow = self._bin_shadows(state, self.shadow_reach(state)) if self._shadow else {}
-        t0 = self.timings.tick("cell list", t0)
+        t0 = self.timings.tick("skin check and binning", t0)
         c = self.cells
+        base = dict(n=n, nchunks=self.nchunks, chunk=self.chunk, order=c.order, ident=self._ident(n), scell=c.scell,
+                    nx=c.dims[0], ny=c.dims[1], nz=c.dims[2], rc2=rc * rc, **self.params, **shadow,
+                    **self._vertices, **{f"so_{name}": buf for name, buf in self._buffers.items()},
+                    **{name: state.arrays[name] for name in self.accumulators})
         for phase, terms in self.plan.phases.items():
             gather = getattr(k, f"GATHER_phase{phase}")
             getattr(k, f"gather_phase{phase}")(c.order, *(self.static[f][:n] if f in self.static else state.arrays[f]
                                                   for f in gather),
                                                 *(self._sorted[f] for f in gather))
-            env = dict(n=n, nchunks=self.nchunks, order=c.order, ident=self._ident(n), scell=c.scell,
-                       cell_lo=c.cell_start[:-1], cell_hi=c.cell_start[1:],
-                       nx=c.dims[0], ny=c.dims[1], nz=c.dims[2], rc2=rc * rc, **self.params)
-            for f in gather:
-                env[f"s_{f}"] = self._sorted[f]
-            env.update(shadow)
-            for name, buf in self._buffers.items():
-                env[f"chunk_{name}"] = buf
-            for name in self.accumulators:
-                env[name] = state.arrays[name]
+            nl = self.lists[self.plan.half(phase)]
+            env = dict(base, nb_start=nl.start, nb_end=nl.end, nb_items=nl.items,
+                       **{f"s_{f}": self._sorted[f] for f in gather})
             self._call(f"phase{phase}", env, terms)
             t0 = self.timings.tick(self.labels[phase], t0)
         return t0
+
+    def _rebuild(self, state, rc):
+        """Sort into cells of edge reach + skin, build the lists, cut the rows into chunks at
+        least a span long, give the shadow vertices their slots."""
+        pos = state.position
+        cutoff = rc * (1.0 + self.verlet.skin)
+        self.cells.build(pos, cutoff)
+        spos = pos[self.cells.order]
+        for nl in self.lists.values():
+            nl.build(self.cells, spos, cutoff)
+        n = len(pos)
+        span = max(nl.span for nl in self.lists.values())
+        self.nchunks = max(1, min(MAX_CHUNKS, n // max(span, 1)))
+        self.chunk = np.linspace(0, n, self.nchunks + 1).astype(np.int64)
+        if self.kinds:
+            verts = np.unique(np.concatenate([self._shadow[k].ravel() for k in ("tri", "seg") if k in self._shadow]))
+            vrows = self.cells.rank[verts]
+            vslot = np.full(n, -1, np.int64)
+            vslot[vrows] = np.arange(len(vrows))
+            self._vertices = dict(vslot=vslot, vrows=vrows, **{
+                f"chunk_vbuf_{o.name}": np.zeros((self.nchunks, len(vrows)) + tuple(o.shape))
+                for p in self.plan.shadows for o in self.plan.outputs(self.plan.phases[p])})
+        self.verlet.built(pos, rc, state.generation)
 
     def bonds_and_bodies(self, state, t0):
         """The bond loops and the body forces, on the state's rows."""
@@ -241,6 +281,14 @@ class SingleScope(Backend):
             first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
             raise PluginError(f"the fused kernel {name} of {self.kernels.SOURCE_PATH} failed to compile "
                               f"for dynamics {who}: {first}; see `fisxkit kernel SCENE`") from exc
+
+    def describe(self) -> dict:
+        out = super().describe()
+        if self.verlet.steps:
+            out["neighbour_lists"] = dict(self.verlet.describe(), chunks=self.nchunks,
+                                          entries_per_particle=round(max(nl.per_row for nl in self.lists.values()), 2),
+                                          precision="float32" if self.float32 else "float64")
+        return out
 
     def _ident(self, n):
         """0, 1, ..., n - 1 (the outer rows write their own sorted row), kept between steps."""

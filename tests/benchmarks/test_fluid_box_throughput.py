@@ -1,17 +1,21 @@
-"""Throughput of the fluid-box workloads (docs/performance.md), in particle-steps/s.
+"""Throughput of the benchmark workloads (docs/performance.md) through pytest-benchmark, with
+the hand-written loop's figure measured in the same test (``extra_info``: particle-steps per
+second of both, their ratio, bytes of arrays per particle, seconds of each part of the step).
 
 Run:  pytest tests/benchmarks -o addopts="" --benchmark-autosave
-(the default test run skips benchmarks). Compilation and 10 warm-up steps happen in setup,
-outside the timed region; each round times 200 steps. ``extra_info`` records particle-steps
-per second, the mean neighbour count and the seconds of each part of the step.
+(the default test run skips these; the short regression gate in test_regression_gate.py runs
+in CI). Compilation and 10 warm-up steps happen in setup, outside the timed region; each round
+times 100 steps.
 """
+import numpy as np
 import pytest
 
-from fisxkit.bench import fluid_box, mean_neighbours
+from fisxkit import yardstick
+from fisxkit.bench import SPACING, fluid_box, footprint, mean_neighbours
 
-STEPS = 200
-CASES = [("fluid-box", 20), ("fluid-box", 32), ("fluid-box", 50), ("fluid", 50), ("fluid-thermal", 50),
-         ("fluid", 37), ("fluid-container", 37)]
+STEPS = 100
+CASES = [(w, n) for n in (20, 50) for w in ("fluid-box", "fluid", "fluid-thermal", "fluid-container", "binders")] + \
+    [("fluid-box", 100), ("fluid", 100)]
 
 
 @pytest.mark.parametrize("workload,n", CASES, ids=[f"{w}-{n}" for w, n in CASES])
@@ -33,8 +37,13 @@ def test_throughput(benchmark, workload, n):
 
     benchmark.pedantic(steps, setup=setup, rounds=3, iterations=1)
     sim = held["sim"]
-    benchmark.extra_info.update(particles=sim.state.n, threads=sim.backend.threads,
-                                mean_neighbours=held["neighbours"],
-                                particle_steps_per_second=sim.state.n * STEPS / benchmark.stats.stats.min,
-                                seconds_by_part=dict(sim.timings))
-    assert sim.kinetic_energy() > 0  # the workload ran and stayed finite
+    rate = sim.state.n * STEPS / benchmark.stats.stats.min
+    hand = yardstick.measure(n, steps=STEPS, repeat=3)["particle_steps_per_second"]
+    benchmark.extra_info.update(particles=sim.state.n, threads=sim.backend.threads, mean_neighbours=held["neighbours"],
+                                particle_steps_per_second=rate, reference_per_second=hand, ratio=rate / hand,
+                                bytes_per_particle=footprint(sim) / sim.state.n, seconds_by_part=dict(sim.timings))
+    # the workload stayed physical: finite, and inside its box (walls or container, a particle radius of slack)
+    side = n * SPACING
+    assert np.isfinite(sim.kinetic_energy()) and sim.kinetic_energy() > 0
+    free = ~sim.state.fixed
+    assert np.all(sim.positions[free] > -1.0) and np.all(sim.positions[free] < side + 1.0)

@@ -1,0 +1,145 @@
+"""Verlet neighbour lists with a skin over the cell-sorted rows of ``single-scope``.
+
+Built from a cell list of edge ``reach + skin``: for each sorted row every other row within
+``reach + skin`` (``half``: only the rows after it, so each pair is listed once). Every phase
+of a step reads the same list, and the list is reused across steps while it stays exact: no
+particle has moved farther than half the skin since the build, and the reach has not grown
+into the skin (``reach + 2 max displacement <= reach at build + skin``, as LAMMPS checks).
+
+One pass writes each chunk of rows into a slab of fixed size (``slack`` above the last
+build's count); a slab that overflows is counted to its real size and the build redone once.
+"""
+from __future__ import annotations
+
+import numpy as np
+from numba import njit, prange
+
+from ..pairgen import FULL_STENCIL
+
+BUILD_CHUNKS = 64  # slabs written in parallel (any number gives the same lists)
+SLACK = 1.15  # room per slab above the last build's need
+
+
+@njit(parallel=True, cache=True)
+def _fill(spos, scell, cell_lo, cell_hi, nx, ny, nz, cut2, half, bounds, slab, items, nb_start, nb_end, need, far):
+    nchunks = bounds.shape[0] - 1
+    nxy = nx * ny
+    for k in prange(nchunks):
+        p = slab[k]
+        end = slab[k + 1]
+        reach_k = 0
+        for i in range(bounds[k], bounds[k + 1]):
+            nb_start[i] = p
+            c = scell[i]
+            cz = c // nxy
+            cy = (c - cz * nxy) // nx
+            cx = c - cz * nxy - cy * nx
+            xi, yi, zi = spos[i, 0], spos[i, 1], spos[i, 2]
+            for qz in range(max(cz - 1, 0), min(cz + 2, nz)):
+                for qy in range(max(cy - 1, 0), min(cy + 2, ny)):
+                    row = nx * (qy + ny * qz)
+                    j0 = cell_lo[row + max(cx - 1, 0)]
+                    j1 = cell_hi[row + min(cx + 1, nx - 1)]
+                    if half and j0 <= i:
+                        j0 = i + 1
+                    for j in range(j0, j1):
+                        if j == i:
+                            continue
+                        dx = xi - spos[j, 0]
+                        dy = yi - spos[j, 1]
+                        dz = zi - spos[j, 2]
+                        if dx * dx + dy * dy + dz * dz < cut2:
+                            if p < end:
+                                items[p] = j
+                            p += 1
+                            if j - i > reach_k:
+                                reach_k = j - i
+            nb_end[i] = p
+        need[k] = p - slab[k]
+        far[k] = reach_k
+
+
+@njit(cache=True)
+def _largest_move2(pos, ref):
+    m = 0.0
+    for i in range(pos.shape[0]):
+        d = (pos[i, 0] - ref[i, 0]) ** 2 + (pos[i, 1] - ref[i, 1]) ** 2 + (pos[i, 2] - ref[i, 2]) ** 2
+        if d > m:
+            m = d
+    return m
+
+
+class NeighbourList:
+    """The rows within ``cutoff`` of each sorted row (``items[start[i]:end[i]]``, ascending
+    within each cell of the stencil) and ``span``, the largest ``j - i`` listed."""
+
+    def __init__(self, half: bool):
+        self.half = half
+        self.items = np.zeros(0, np.int32)
+        self.start = self.end = np.zeros(0, np.int64)
+        self.per_row = 40.0  # expected entries per row before the first build
+        self.span = 0
+
+    def build(self, cells, spos, cutoff):
+        n = len(spos)
+        bounds = np.linspace(0, n, min(BUILD_CHUNKS, max(n, 1)) + 1).astype(np.int64)
+        rows = np.diff(bounds)
+        need = np.zeros(len(rows), np.int64)
+        far = np.zeros(len(rows), np.int64)
+        if len(self.start) != n:
+            self.start, self.end = np.empty(n, np.int64), np.empty(n, np.int64)
+        room = (rows * self.per_row * SLACK).astype(np.int64) + 16
+        for _ in range(2):
+            slab = np.concatenate([[0], np.cumsum(room)])
+            if len(self.items) < slab[-1]:
+                self.items = np.empty(int(slab[-1] * 1.05), np.int32)
+            _fill(spos, cells.scell, cells.cell_start[:-1], cells.cell_start[1:], *cells.dims, cutoff * cutoff,
+                  self.half, bounds, slab, self.items, self.start, self.end, need, far)
+            if np.all(need <= room):
+                break
+            room = np.maximum(room, need)  # exact now: the second pass fits
+        self.per_row = float(need.sum()) / max(n, 1)
+        self.span = int(far.max()) if len(far) else 0
+        self.entries = int(need.sum())
+
+    @property
+    def nbytes(self) -> int:
+        return self.items.nbytes + self.start.nbytes + self.end.nbytes
+
+
+class Verlet:
+    """When to rebuild, and what the rebuilds were: ``rebuilds`` and ``dangerous`` (rebuilds
+    where some particle had moved more than the whole margin ``skin * reach`` since the build:
+    at least half the margin in the one step since the last check; checked less often than
+    every step, the list would have missed pairs; often, the skin is thin for the speeds)."""
+
+    def __init__(self, skin: float):
+        self.skin = skin  # a fraction of the reach
+        self.cutoff = 0.0
+        self.ref = np.zeros((0, 3))
+        self.key = None
+        self.rebuilds = self.dangerous = self.steps = 0
+
+    def stale(self, pos, reach, key) -> bool:
+        """Whether the lists must be rebuilt for positions ``pos`` and ``reach``, on rows of
+        ``key`` (the state's generation)."""
+        self.steps += 1
+        if key != self.key or len(pos) != len(self.ref):
+            return True
+        move = float(np.sqrt(_largest_move2(pos, self.ref)))
+        if reach + 2.0 * move <= self.cutoff:
+            return False
+        if move > self.cutoff - reach:
+            self.dangerous += 1
+        return True
+
+    def built(self, pos, reach, key):
+        self.cutoff = reach * (1.0 + self.skin)
+        if len(self.ref) != len(pos):
+            self.ref = np.empty_like(pos)
+        self.ref[:] = pos
+        self.key = key
+        self.rebuilds += 1
+
+    def describe(self) -> dict:
+        return {"skin": self.skin, "steps": self.steps, "rebuilds": self.rebuilds, "dangerous_rebuilds": self.dangerous}

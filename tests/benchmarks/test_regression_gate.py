@@ -1,0 +1,47 @@
+"""The benchmark regression gate, run in CI in its short form: fisxkit's throughput on each
+workload over the hand-written loop's (fisxkit/yardstick.py), measured in this run with the
+passes alternated, must stay at or above 0.85 of the ratio in baseline.json (written by
+``fisxkit bench --save``). Ratios, not times: a shared machine changes both sides alike.
+
+Full form: ``fisxkit bench --n 20 50 100 --workload fluid-box fluid fluid-thermal
+fluid-container binders --compare tests/benchmarks/baseline.json`` (docs/performance.md).
+"""
+import os
+from pathlib import Path
+
+import pytest
+
+from fisxkit.bench import compare, measure, read_baseline
+
+BASELINE = Path(__file__).with_name("baseline.json")
+CASES = [("fluid-box", 20), ("fluid", 20)]
+
+
+def test_throughput_ratios_hold_against_the_baseline():
+    baseline = read_baseline(BASELINE)
+    if baseline["cores"] != os.cpu_count():
+        pytest.skip(f"the baseline was measured on {baseline['cores']} cores, this machine has {os.cpu_count()}")
+    results = [measure(n, steps=40, repeat=5, workload=w) for w, n in CASES]
+    lines = []
+    assert compare(results, baseline, say=lines.append), "\n".join(lines)
+    assert all(f"{w}/{n ** 3}" in baseline["ratios"] for w, n in CASES)  # the gate compared every case
+
+
+def test_the_gate_fails_below_085_of_the_baseline():
+    base = {"ratios": {"fluid-box/8000": 2.0}}
+    said = []
+    assert compare([{"workload": "fluid-box", "particles": 8000, "ratio": 1.71}], base, said.append)
+    assert not compare([{"workload": "fluid-box", "particles": 8000, "ratio": 1.69}], base, said.append)
+    assert said[-1].endswith("1.69      2.00     84%  REGRESSION")
+
+
+def test_bench_compare_exits_1_on_a_regression_and_2_on_a_bad_baseline(tmp_path, capsys):
+    from fisxkit.cli import main
+    high = tmp_path / "high.json"
+    high.write_text('{"ratios": {"fluid-box/125": 99.0}}')
+    assert main(["bench", "--n", "5", "--steps", "2", "--repeat", "1", "--compare", str(high)]) == 1
+    assert "fluid-box/125" in capsys.readouterr().out
+    bad = tmp_path / "bad.json"
+    bad.write_text('{"ratios": {"fluid-box/125": "fast"}}')
+    assert main(["bench", "--n", "5", "--compare", str(bad)]) == 2
+    assert f"{bad}: not a baseline" in capsys.readouterr().err

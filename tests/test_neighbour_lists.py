@@ -1,0 +1,122 @@
+"""single-scope's Verlet lists: exact lists, rebuilt exactly when needed, the same forces as a
+fresh list every step, chunks that never share rows, float32 storage within its error, the
+serial path for small scenes."""
+import numba
+import numpy as np
+import pytest
+
+from fisxkit.backends import single_scope
+from fisxkit.backends.cells import CellList
+from fisxkit.backends.verlet import NeighbourList, Verlet
+from fisxkit.bench import box_yaml
+from fisxkit.errors import SceneError
+from fisxkit.simulation import from_text
+
+
+def pairs_within(pos, cut):
+    d = np.linalg.norm(pos[:, None, :] - pos[None, :, :], axis=2)
+    i, j = np.nonzero((d < cut) & ~np.eye(len(pos), dtype=bool))
+    return set(zip(i.tolist(), j.tolist()))
+
+
+@pytest.mark.parametrize("per_row", [40.0, 0.5])  # 0.5: every slab overflows, the second pass is exact
+def test_lists_hold_exactly_the_pairs_within_the_cutoff(per_row):
+    rng = np.random.default_rng(3)
+    pos = np.concatenate([rng.uniform(0, 4, (500, 3)), rng.normal(1.0, 0.1, (200, 3))])  # a dense clump too
+    cells = CellList()
+    cells.build(pos, 0.7)
+    spos = pos[cells.order]
+    want = pairs_within(spos, 0.7)
+    for half in (True, False):
+        nl = NeighbourList(half)
+        nl.per_row = per_row
+        nl.build(cells, spos, 0.7)
+        got = [(i, int(j)) for i in range(len(pos)) for j in nl.items[nl.start[i]:nl.end[i]]]
+        assert len(got) == len(set(got))  # no pair twice
+        assert set(got) == ({(i, j) for i, j in want if j > i} if half else want)
+        if half:
+            assert nl.span == max(j - i for i, j in got)
+
+
+def test_a_list_is_stale_once_a_particle_has_moved_half_the_skin():
+    v = Verlet(skin=0.1)
+    pos = np.zeros((4, 3))
+    assert v.stale(pos, 1.0, key=0)  # never built
+    v.built(pos, 1.0, key=0)
+    margin = v.cutoff - 1.0
+    moved = pos.copy()
+    moved[2, 0] = 0.49 * margin
+    assert not v.stale(moved, 1.0, key=0)
+    moved[2, 0] = 0.51 * margin
+    assert v.stale(moved, 1.0, key=0) and v.dangerous == 0
+    moved[2, 0] = 0.2 * margin
+    assert v.stale(moved, 1.0 + 0.61 * margin, key=0)  # the reach grew into the skin
+    assert not v.stale(moved, 1.0 + 0.59 * margin, key=0)
+    assert v.stale(pos, 1.0, key=1)  # the rows changed
+    moved[2, 0] = 1.01 * margin
+    assert v.stale(moved, 1.0, key=0) and v.dangerous == 1
+
+
+def box(n, **backend):
+    extra = "".join(f", {k}: {v}" for k, v in backend.items())
+    return from_text(box_yaml(n, threads=backend.pop("threads", 0)).replace(
+        "backend: {type: single-scope, threads: 0}", f"backend: {{type: single-scope{extra}}}"), "<box>")
+
+
+def test_reused_lists_give_the_forces_of_a_fresh_list_every_step():
+    reused, fresh = box(12), box(12, skin=1e-7)
+    for _ in range(40):
+        reused.step()
+        fresh.step()
+    a, b = reused.backend.describe()["neighbour_lists"], fresh.backend.describe()["neighbour_lists"]
+    assert a["rebuilds"] <= 3 and b["rebuilds"] == 40 and a["steps"] == b["steps"] == 40
+    assert np.abs(reused.positions - fresh.positions).max() < 1e-12
+    assert np.abs(reused.velocities - fresh.velocities).max() < 1e-10
+
+
+def test_chunks_are_at_least_a_span_long_and_threads_do_not_change_the_run(monkeypatch):
+    if numba.config.NUMBA_NUM_THREADS < 2:
+        pytest.skip("one core")
+    monkeypatch.setattr(single_scope, "SERIAL_BELOW", 0)
+    runs = []
+    for threads in (1, 2):
+        sim = box(16, threads=threads)
+        for _ in range(20):
+            sim.step()
+        b = sim.backend
+        assert b.nchunks >= 4 and np.all(np.diff(b.chunk) >= max(nl.span for nl in b.lists.values()))
+        runs.append(sim)
+    assert runs[0].backend.threads == 1 and runs[1].backend.threads == 2
+    for field in runs[0].state.arrays:
+        assert np.array_equal(runs[0].state.arrays[field], runs[1].state.arrays[field]), field
+
+
+def test_float32_storage_stays_within_its_error_of_float64():
+    a, b = box(20), box(20, precision="float32")
+    for _ in range(50):
+        a.step()
+        b.step()
+    assert b.backend._sorted["position"].dtype == np.float32
+    # measured: 4e-9 of the box (18 m) in position, 8e-9 relative in kinetic energy after 50 steps
+    assert np.abs(a.positions - b.positions).max() < 4e-8 * 18.0
+    assert abs(b.kinetic_energy() / a.kinetic_energy() - 1) < 8e-8
+    assert np.abs(a.positions - b.positions).max() > 0  # the float32 path ran
+
+
+def test_small_scenes_run_on_one_thread():
+    small, large = box(8), box(20)
+    small.step()
+    assert numba.get_num_threads() == 1
+    large.step()
+    assert numba.get_num_threads() == large.backend.threads
+
+
+@pytest.mark.parametrize("key, value, message", [
+    ("precision", "float16", "key 'precision': expected one of: float64, float32; got 'float16'"),
+    ("skin", 0, "key 'skin': expected a value > 0"),
+])
+def test_bad_list_parameters_are_scene_problems(key, value, message):
+    text = box_yaml(5).replace("backend: {type: single-scope, threads: 0}",
+                               f"backend: {{type: single-scope, {key}: {value}}}")
+    with pytest.raises(SceneError, match=message.replace("(", r"\(")):
+        from_text(text, "<box>")
