@@ -4,7 +4,7 @@ scope, and the drivers that schedule scopes over threads.
 ``_scope_phase<P>(i0, i1, cb, nx, ny, nz, ...)`` runs serially over the outer rows
 ``[i0, i1)`` of sorted arrays (``s_position`` ...), whose cell ``scell[i]`` is a cell of a
 local grid of ``nx * ny * nz`` cells starting at ``cb`` in ``cell_lo``/``cell_hi`` (the rows of
-each cell). It adds each outer row's own share to ``own_<out>[dest[i]]`` and, in a half
+each cell). It adds each outer row's own share to ``own_<out>[i]`` and, in a half
 traversal, the partner's share to ``buf_<out>[j]`` and the shadow vertices' to
 ``vbuf_<out>[vslot[row]]``. ``_list_phase<P>(i0, i1, nb_start, nb_end, nb_items, scell, ...)``
 is the same body over neighbour lists (fisxkit/backends/verlet.py) instead of the stencil.
@@ -111,7 +111,7 @@ def _phase_source(w, plan, phase):
     own = ", ".join(ph.own)
     vert = f", ident, {own}" if ph.kinds else ""  # a tile's vertex rows are its own copies
     w(2, f"_scope_phase{phase}(r0, r0 + tile_owned[t], tile_cell[t], tile_dims[t, 0], tile_dims[t, 1], tile_dims[t, 2], "
-         f"scell, cell_lo, cell_hi, {data}, ident, {own}{', ' + own if ph.half else ''}{vert})")
+         f"scell, cell_lo, cell_hi, {data}, {own}{', ' + own if ph.half else ''}{vert})")
     if pairs:
         w(2, f"_scope_pairs{phase}(tile_seg[t, 0], tile_seg[t, 1], tile_cell[t], tile_org[t, 0], tile_org[t, 1], "
              f"tile_org[t, 2], tile_dims[t, 0], tile_dims[t, 1], tile_dims[t, 2], tile_block[t, 0], tile_block[t, 1], "
@@ -124,7 +124,7 @@ def _scope_source(w, plan, phase, ph, listed):
     """The traversal of one scope's outer rows [i0, i1): over the cells of the stencil, or
     (``listed``) over each row's neighbour list ``nb_items[nb_start[i]:nb_end[i]]``."""
     where = ["nb_start", "nb_end", "nb_items", "scell"] if listed else ["cb", "nx", "ny", "nz", "scell", "cell_lo", "cell_hi"]
-    sig = ["i0", "i1"] + where + ph.data + ["dest"] + ph.own + ph.buf + ph.vslot + ph.vbuf
+    sig = ["i0", "i1"] + where + ph.data + ph.own + ph.buf + ph.vslot + ph.vbuf
     w(0, "@njit(cache=True, fastmath=True, error_model='numpy')")
     w(0, f"def _{'list' if listed else 'scope'}_phase{phase}({', '.join(sig)}):")
     if listed:
@@ -212,7 +212,7 @@ def _scope_source(w, plan, phase, ph, listed):
         _emit_shadow(w, d, plan, ph, "cylinders")
     for o in ph.outputs:
         for comp in components(o.shape):
-            w(d, f"own_{o.name}[dest[i]{', ' + comp[1:] if comp else ''}] += a_{o.name}{comp}")
+            w(d, f"own_{o.name}[i{', ' + comp[1:] if comp else ''}] += a_{o.name}{comp}")
     w(0)
     w(0)
 
@@ -367,7 +367,7 @@ def _list_driver(w, plan, phase, ph, data, pairs):
     outs = [o.name for o in ph.outputs]
     so = [f"so_{o}" for o in outs]
     vert = ["vrows"] + [f"chunk_vbuf_{o}" for o in outs] if ph.kinds else []
-    sig = ["n", "nchunks", "chunk", "order", "ident", "nb_start", "nb_end", "nb_items", "scell", "nx", "ny", "nz"] + \
+    sig = ["n", "nchunks", "chunk", "order", "nb_start", "nb_end", "nb_items", "scell", "nx", "ny", "nz"] + \
         ph.data + so + ph.vslot + vert + outs
     w(0, f"ARGS_phase{phase} = {tuple(sig)!r}")
     w(0)
@@ -375,7 +375,7 @@ def _list_driver(w, plan, phase, ph, data, pairs):
     w(0, f"def phase{phase}({', '.join(sig)}):")
     targets = ", ".join(so)
     vtargets = ", vslot, " + ", ".join(f"chunk_vbuf_{o}[k]" for o in outs) if ph.kinds else ""
-    call = (f"_list_phase{phase}(chunk[k], chunk[k + 1], nb_start, nb_end, nb_items, scell, {data}, ident, "
+    call = (f"_list_phase{phase}(chunk[k], chunk[k + 1], nb_start, nb_end, nb_items, scell, {data}, "
             f"{targets}{', ' + targets if ph.half else ''}{vtargets})")
     if ph.half:
         w(1, "for colour in range(2):")

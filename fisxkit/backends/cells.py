@@ -50,7 +50,7 @@ class CellList:
     inverse); particles of cell ``c`` are ``cell_start[c]:cell_start[c+1]`` in sorted order."""
 
     def __init__(self):
-        self._room = np.empty((4, 0), np.int64)  # cell, order, scell, rank; grown by doubling
+        self._room = np.empty((4, 0), np.int32)  # cell, order, scell, rank; grown by doubling (int32: 2^31 rows)
         self.cell_start = np.zeros(2, np.int64)
         self.origin = np.zeros(3)
         self.cell = self.order = self.scell = self.rank = self._room[0]
@@ -60,7 +60,7 @@ class CellList:
     def build(self, pos, reach):
         n = pos.shape[0]
         if n > self._room.shape[1]:
-            self._room = np.empty((4, max(n, 2 * self._room.shape[1])), np.int64)
+            self._room = np.empty((4, max(n, 2 * self._room.shape[1])), np.int32)
         if len(self.order) != n:
             self.cell, self.order, self.scell, self.rank = (a[:n] for a in self._room)
         lo, hi = _bounds(pos)

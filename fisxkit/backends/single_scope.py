@@ -53,7 +53,6 @@ class SingleScope(Backend):
         self._sorted = {}
         self._buffers = {}  # per output: its sums over the sorted rows
         self._vertices = {}  # shadows: vertex slot per sorted row, the slots' rows, per-chunk buffers
-        self._identity = np.zeros(0, np.int64)
         self._rows = None  # (capacity, the tables' particle rows) the row-indexed structures were built for
         self.particles_changed(state)
         self.update_params()
@@ -209,7 +208,7 @@ class SingleScope(Backend):
         shadow = self._bin_shadows(state, self.shadow_reach(state)) if self._shadow else {}
         t0 = self.timings.tick("skin check and binning", t0)
         c = self.cells
-        base = dict(n=n, nchunks=self.nchunks, chunk=self.chunk, order=c.order, ident=self._ident(n), scell=c.scell,
+        base = dict(n=n, nchunks=self.nchunks, chunk=self.chunk, order=c.order, scell=c.scell,
                     nx=c.dims[0], ny=c.dims[1], nz=c.dims[2], rc2=rc * rc, **self.params, **shadow,
                     **self._vertices, **{f"so_{name}": buf for name, buf in self._buffers.items()},
                     **{name: state.arrays[name] for name in self.accumulators})
@@ -289,12 +288,6 @@ class SingleScope(Backend):
                                           entries_per_particle=round(max(nl.per_row for nl in self.lists.values()), 2),
                                           precision="float32" if self.float32 else "float64")
         return out
-
-    def _ident(self, n):
-        """0, 1, ..., n - 1 (the outer rows write their own sorted row), kept between steps."""
-        if len(self._identity) < n:
-            self._identity = np.arange(max(n, 64), dtype=np.int64)
-        return self._identity[:n]
 
     def kernel_source(self) -> str:
         return self.kernels.SOURCE

@@ -6,8 +6,9 @@ of a step reads the same list, and the list is reused across steps while it stay
 particle has moved farther than half the skin since the build, and the reach has not grown
 into the skin (``reach + 2 max displacement <= reach at build + skin``, as LAMMPS checks).
 
-One pass writes each chunk of rows into a slab of fixed size (``slack`` above the last
-build's count); a slab that overflows is counted to its real size and the build redone once.
+One pass writes each block of rows into a slab of fixed size (5 % above the last build's
+count); a slab that overflows is counted to its real size and the pass redone once (the first
+build always: it only counts).
 """
 from __future__ import annotations
 
@@ -17,7 +18,7 @@ from numba import njit, prange
 from ..pairgen import FULL_STENCIL
 
 BUILD_CHUNKS = 64  # slabs written in parallel (any number gives the same lists)
-SLACK = 1.15  # room per slab above the last build's need
+SLACK = 1.05  # room per slab above the last build's need
 
 
 @njit(parallel=True, cache=True)
@@ -77,7 +78,7 @@ class NeighbourList:
         self.half = half
         self.items = np.zeros(0, np.int32)
         self.start = self.end = np.zeros(0, np.int64)
-        self.per_row = 40.0  # expected entries per row before the first build
+        self.per_row = 0.0  # entries per row at the last build (the first build counts, then fills)
         self.span = 0
 
     def build(self, cells, spos, cutoff):
@@ -91,8 +92,8 @@ class NeighbourList:
         room = (rows * self.per_row * SLACK).astype(np.int64) + 16
         for _ in range(2):
             slab = np.concatenate([[0], np.cumsum(room)])
-            if len(self.items) < slab[-1]:
-                self.items = np.empty(int(slab[-1] * 1.05), np.int32)
+            if not slab[-1] <= len(self.items) <= 1.1 * slab[-1]:  # grown, or shrunk by a tenth
+                self.items = np.empty(int(slab[-1]), np.int32)
             _fill(spos, cells.scell, cells.cell_start[:-1], cells.cell_start[1:], *cells.dims, cutoff * cutoff,
                   self.half, bounds, slab, self.items, self.start, self.end, need, far)
             if np.all(need <= room):
