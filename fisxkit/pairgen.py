@@ -358,17 +358,20 @@ def _pairs_source(w, plan, phase, ph):
 
 
 def _list_driver(w, plan, phase, ph, data, pairs):
-    """``phase<P>`` of ``single-scope``: the rows cut into chunks (``chunk``: their bounds, each
-    chunk at least the lists' span long), the chunks of one colour in parallel. In a half
-    traversal a chunk writes its own rows and rows less than a span after them, so the even
-    chunks, then the odd ones, write disjoint rows of the sorted accumulators ``so_<out>``
-    directly; shadow reactions go to a buffer per chunk over the vertices only. Then the
-    vertex buffers are added in chunk order and the sorted sums go to the state's rows."""
+    """``phase<P>`` of ``single-scope``: the rows cut into chunks (``chunk``: their bounds). In a
+    half traversal a chunk writes its own rows and rows less than the lists' span after them:
+    ``coloured`` (every chunk at least a span long), the even chunks, then the odd ones, run in
+    parallel and write disjoint rows of the sorted sums ``so_<out>`` directly; otherwise (too
+    few span-long chunks to keep the threads busy) every chunk runs at once and writes its
+    partners' shares into its own buffer ``chunk_buf_<out>[k]``, added after in chunk order.
+    Shadow reactions go to a buffer per chunk over the vertices only. Then the vertex buffers
+    are added in chunk order and the sorted sums go to the state's rows."""
     outs = [o.name for o in ph.outputs]
     so = [f"so_{o}" for o in outs]
     vert = ["vrows"] + [f"chunk_vbuf_{o}" for o in outs] if ph.kinds else []
-    sig = ["n", "nchunks", "chunk", "order", "nb_start", "nb_end", "nb_items", "scell", "nx", "ny", "nz"] + \
-        ph.data + so + ph.vslot + vert + outs
+    bufs = [f"chunk_buf_{o}" for o in outs] if ph.half else []
+    sig = ["n", "nchunks", "chunk", "coloured", "order", "nb_start", "nb_end", "nb_items", "scell", "nx", "ny", "nz"] + \
+        ph.data + so + bufs + ph.vslot + vert + outs
     w(0, f"ARGS_phase{phase} = {tuple(sig)!r}")
     w(0)
     w(0, "@njit(parallel=True, cache=True, fastmath=True, error_model='numpy')")
@@ -378,10 +381,23 @@ def _list_driver(w, plan, phase, ph, data, pairs):
     call = (f"_list_phase{phase}(chunk[k], chunk[k + 1], nb_start, nb_end, nb_items, scell, {data}, "
             f"{targets}{', ' + targets if ph.half else ''}{vtargets})")
     if ph.half:
-        w(1, "for colour in range(2):")
-        w(2, "for kk in prange((nchunks + 1 - colour) // 2):")
-        w(3, "k = 2 * kk + colour")
-        w(3, call)
+        w(1, "if coloured:")
+        w(2, "for colour in range(2):")
+        w(3, "for kk in prange((nchunks + 1 - colour) // 2):")
+        w(4, "k = 2 * kk + colour")
+        w(4, call)
+        w(1, "else:")
+        w(2, "for k in prange(nchunks):")
+        w(3, call.replace(f"{targets}, {targets}", f"{targets}, " + ", ".join(f"{b}[k]" for b in bufs)))
+        w(2, "for s in prange(n):")
+        for o in ph.outputs:
+            for comp in components(o.shape):
+                sub = f", {comp[1:]}" if comp else ""
+                w(3, "acc = 0.0")
+                w(3, "for k in range(nchunks):")
+                w(4, f"acc += chunk_buf_{o.name}[k, s{sub}]")
+                w(4, f"chunk_buf_{o.name}[k, s{sub}] = 0.0")
+                w(3, f"so_{o.name}[s{sub}] += acc")
     else:
         w(1, "for k in prange(nchunks):")
         w(2, call)

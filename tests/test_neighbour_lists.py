@@ -74,17 +74,23 @@ def test_reused_lists_give_the_forces_of_a_fresh_list_every_step():
     assert np.abs(reused.velocities - fresh.velocities).max() < 1e-10
 
 
-def test_chunks_are_at_least_a_span_long_and_threads_do_not_change_the_run(monkeypatch):
+@pytest.mark.parametrize("n, coloured", [(30, True), (16, False)])  # 16: too few span-long chunks: buffers
+def test_chunks_never_share_rows_and_threads_do_not_change_the_run(monkeypatch, n, coloured):
     if numba.config.NUMBA_NUM_THREADS < 2:
         pytest.skip("one core")
     monkeypatch.setattr(single_scope, "SERIAL_BELOW", 0)
     runs = []
     for threads in (1, 2):
-        sim = box(16, threads=threads)
+        sim = box(n, threads=threads)
         for _ in range(20):
             sim.step()
         b = sim.backend
-        assert b.nchunks >= 4 and np.all(np.diff(b.chunk) >= max(nl.span for nl in b.lists.values()))
+        assert b.coloured == coloured and b.describe()["neighbour_lists"]["coloured"] == coloured
+        if coloured:  # a chunk writes its rows and rows less than a span after them: two apart never meet
+            assert b.nchunks >= single_scope.COLOURED
+            assert np.all(np.diff(b.chunk) >= max(nl.span for nl in b.lists.values()))
+        else:
+            assert b.nchunks == single_scope.BUFFERED and b._chunk_bufs["force"].shape == (b.nchunks, sim.state.n, 3)
         runs.append(sim)
     assert runs[0].backend.threads == 1 and runs[1].backend.threads == 2
     for field in runs[0].state.arrays:

@@ -19,7 +19,11 @@ from .base import Backend
 from .cells import CellList, bin_boxes, near, vertex_lists
 from .verlet import NeighbourList, Verlet
 
-MAX_CHUNKS = 64  # chunks of rows per phase: a fixed number (not the thread count), so sums do not depend on it
+# chunks of rows per phase: numbers fixed by the rows and the lists (never by the thread count), so sums do not
+# depend on it; coloured (each chunk a span long, no buffers) when that leaves at least COLOURED chunks
+MAX_CHUNKS = 64
+COLOURED = 8
+BUFFERED = 8
 SERIAL_BELOW = 4096  # particles: fewer run on one thread (thread start-up costs more than the work)
 
 
@@ -37,7 +41,8 @@ class SingleScope(Backend):
         self.verlet = Verlet(params.get("skin", 0.1))
         self.plan = fusion.plan(model, state)
         self.lists = {half: NeighbourList(half) for half in {self.plan.half(p) for p in self.plan.phases}}
-        self.nchunks, self.chunk = 1, np.zeros(2, np.int64)
+        self.nchunks, self.chunk, self.coloured = 1, np.zeros(2, np.int64), True
+        self._chunk_bufs = {}  # per output, when not coloured: the partners' shares of each chunk
         self.kernels = fusion.compile_module(self.plan, state.tables)
         self.cells = CellList()
         self.timings = Timings()
@@ -208,9 +213,10 @@ class SingleScope(Backend):
         shadow = self._bin_shadows(state, self.shadow_reach(state)) if self._shadow else {}
         t0 = self.timings.tick("skin check and binning", t0)
         c = self.cells
-        base = dict(n=n, nchunks=self.nchunks, chunk=self.chunk, order=c.order, scell=c.scell,
+        base = dict(n=n, nchunks=self.nchunks, chunk=self.chunk, coloured=self.coloured, order=c.order, scell=c.scell,
                     nx=c.dims[0], ny=c.dims[1], nz=c.dims[2], rc2=rc * rc, **self.params, **shadow,
                     **self._vertices, **{f"so_{name}": buf for name, buf in self._buffers.items()},
+                    **{f"chunk_buf_{name}": buf for name, buf in self._chunk_bufs.items()},
                     **{name: state.arrays[name] for name in self.accumulators})
         for phase, terms in self.plan.phases.items():
             gather = getattr(k, f"GATHER_phase{phase}")
@@ -236,7 +242,15 @@ class SingleScope(Backend):
         n = len(pos)
         span = max(nl.span for nl in self.lists.values())
         self.nchunks = max(1, min(MAX_CHUNKS, n // max(span, 1)))
+        self.coloured = self.nchunks >= COLOURED
+        if not self.coloured:
+            self.nchunks = BUFFERED
         self.chunk = np.linspace(0, n, self.nchunks + 1).astype(np.int64)
+        outputs = {o.name: o for p in self.plan.phases if self.plan.half(p) for o in self.plan.outputs(self.plan.phases[p])}
+        shape = (1, 1) if self.coloured else (self.nchunks, n)  # coloured: unused placeholders
+        for name, o in outputs.items():
+            if name not in self._chunk_bufs or self._chunk_bufs[name].shape[:2] != shape:
+                self._chunk_bufs[name] = np.zeros(shape + tuple(o.shape))
         if self.kinds:
             verts = np.unique(np.concatenate([self._shadow[k].ravel() for k in ("tri", "seg") if k in self._shadow]))
             vrows = self.cells.rank[verts]
@@ -284,7 +298,7 @@ class SingleScope(Backend):
     def describe(self) -> dict:
         out = super().describe()
         if self.verlet.steps:
-            out["neighbour_lists"] = dict(self.verlet.describe(), chunks=self.nchunks,
+            out["neighbour_lists"] = dict(self.verlet.describe(), chunks=self.nchunks, coloured=self.coloured,
                                           entries_per_particle=round(max(nl.per_row for nl in self.lists.values()), 2),
                                           precision="float32" if self.float32 else "float64")
         return out

@@ -79,6 +79,7 @@ class NeighbourList:
         self.items = np.zeros(0, np.int32)
         self.start = self.end = np.zeros(0, np.int64)
         self.per_row = 0.0  # entries per row at the last build (the first build counts, then fills)
+        self.need = np.zeros(0, np.int64)  # entries per block of rows at the last build
         self.span = 0
 
     def build(self, cells, spos, cutoff):
@@ -89,7 +90,8 @@ class NeighbourList:
         far = np.zeros(len(rows), np.int64)
         if len(self.start) != n:
             self.start, self.end = np.empty(n, np.int64), np.empty(n, np.int64)
-        room = (rows * self.per_row * SLACK).astype(np.int64) + 16
+        # each block's room from its own count at the last build (density varies between blocks)
+        room = ((self.need if len(self.need) == len(rows) else rows * self.per_row) * SLACK).astype(np.int64) + 16
         for _ in range(2):
             slab = np.concatenate([[0], np.cumsum(room)])
             if not slab[-1] <= len(self.items) <= 1.1 * slab[-1]:  # grown, or shrunk by a tenth
@@ -100,6 +102,7 @@ class NeighbourList:
                 break
             room = np.maximum(room, need)  # exact now: the second pass fits
         self.per_row = float(need.sum()) / max(n, 1)
+        self.need = need
         self.span = int(far.max()) if len(far) else 0
         self.entries = int(need.sum())
 
