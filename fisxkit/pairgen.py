@@ -390,14 +390,7 @@ def _list_driver(w, plan, phase, ph, data, pairs):
         w(2, "for k in prange(nchunks):")
         w(3, call.replace(f"{targets}, {targets}", f"{targets}, " + ", ".join(f"{b}[k]" for b in bufs)))
         w(2, "for s in prange(n):")
-        for o in ph.outputs:
-            for comp in components(o.shape):
-                sub = f", {comp[1:]}" if comp else ""
-                w(3, "acc = 0.0")
-                w(3, "for k in range(nchunks):")
-                w(4, f"acc += chunk_buf_{o.name}[k, s{sub}]")
-                w(4, f"chunk_buf_{o.name}[k, s{sub}] = 0.0")
-                w(3, f"so_{o.name}[s{sub}] += acc")
+        _emit_chunk_sums(w, 3, ph.outputs, "chunk_buf", "s", "s")
     else:
         w(1, "for k in prange(nchunks):")
         w(2, call)
@@ -409,14 +402,7 @@ def _list_driver(w, plan, phase, ph, data, pairs):
     if ph.kinds:
         w(1, "for v in prange(vrows.shape[0]):")
         w(2, "s = vrows[v]")
-        for o in ph.outputs:
-            for comp in components(o.shape):
-                sub = f", {comp[1:]}" if comp else ""
-                w(2, "acc = 0.0")
-                w(2, "for k in range(nchunks):")
-                w(3, f"acc += chunk_vbuf_{o.name}[k, v{sub}]")
-                w(3, f"chunk_vbuf_{o.name}[k, v{sub}] = 0.0")
-                w(2, f"so_{o.name}[s{sub}] += acc")
+        _emit_chunk_sums(w, 2, ph.outputs, "chunk_vbuf", "v", "s")
     w(1, "for s in prange(n):")
     w(2, "o = order[s]")
     for o in ph.outputs:
@@ -426,3 +412,16 @@ def _list_driver(w, plan, phase, ph, data, pairs):
             w(2, f"so_{o.name}[s{sub}] = 0.0")
     w(0)
     w(0)
+
+
+def _emit_chunk_sums(w, d, outputs, buf, row, target):
+    """Add row ``row`` of every chunk's buffer ``<buf>_<out>[k]``, in chunk order, to the sorted
+    sum ``so_<out>[target]``, and clear it for the next pass."""
+    for o in outputs:
+        for comp in components(o.shape):
+            sub = f", {comp[1:]}" if comp else ""
+            w(d, "acc = 0.0")
+            w(d, "for k in range(nchunks):")
+            w(d + 1, f"acc += {buf}_{o.name}[k, {row}{sub}]")
+            w(d + 1, f"{buf}_{o.name}[k, {row}{sub}] = 0.0")
+            w(d, f"so_{o.name}[{target}{sub}] += acc")
