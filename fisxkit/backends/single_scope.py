@@ -28,8 +28,9 @@ SERIAL_BELOW = 4096  # particles: fewer run on one thread (thread start-up costs
 
 
 class SingleScope(Backend):
-    """One scope: the whole state, sorted into a cell list every step, each phase's fused
-    kernel parallel over chunks of the sorted particles (the contract: fisxkit/backends/base.py)."""
+    """One scope: the whole state, read through neighbour lists over a cell-sorted order that
+    are rebuilt only when stale, each phase's fused kernel parallel over chunks of the sorted
+    particles (the contract: fisxkit/backends/base.py)."""
 
     def __init__(self, model, state, params):
         super().__init__(model, state, params)

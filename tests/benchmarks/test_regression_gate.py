@@ -21,7 +21,7 @@ def test_throughput_ratios_hold_against_the_baseline():
     baseline = read_baseline(BASELINE)
     if baseline["cores"] != os.cpu_count():
         pytest.skip(f"the baseline was measured on {baseline['cores']} cores, this machine has {os.cpu_count()}")
-    results = [measure(n, steps=40, repeat=5, workload=w) for w, n in CASES]
+    results = [measure(n, steps=40, repeat=7, workload=w) for w, n in CASES]
     lines = []
     assert compare(results, baseline, say=lines.append), "\n".join(lines)
     assert all(f"{w}/{n ** 3}" in baseline["ratios"] for w, n in CASES)  # the gate compared every case
