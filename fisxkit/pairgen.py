@@ -76,7 +76,6 @@ class _Phase:
 
 def _phase_source(w, plan, phase):
     ph = _Phase(plan, phase)
-    out_args = [o.name for o in ph.outputs]
     w(0, f"GATHER_phase{phase} = {tuple(ph.gathered)!r}")
     w(0, f"HALF_phase{phase} = {ph.half!r}")
     w(0)

@@ -15,8 +15,6 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from ..pairgen import FULL_STENCIL
-
 BUILD_CHUNKS = 64  # slabs written in parallel (any number gives the same lists)
 SLACK = 1.05  # room per slab above the last build's need
 
