@@ -126,3 +126,34 @@ def test_bad_list_parameters_are_scene_problems(key, value, message):
                                f"backend: {{type: single-scope, {key}: {value}}}")
     with pytest.raises(SceneError, match=message.replace("(", r"\(")):
         from_text(text, "<box>")
+
+
+def test_face_contacts_with_reused_lists_match_a_fresh_list_every_step():
+    # fluid-container: the faces' reach (1.5) is below the lists' (attraction, 2.0), so the
+    # binning slack must follow the lists' margin, not the faces'; a wide skin lets the
+    # particles fall far from the cells they were sorted into before a rebuild
+    def container(**backend):
+        extra = "".join(f", {k}: {v}" for k, v in backend.items())
+        return from_text(box_yaml(8, "fluid-container").replace(
+            "backend: {type: single-scope, threads: 0}", f"backend: {{type: single-scope{extra}}}"), "<container>")
+    reused, fresh = container(skin=1.0), container(skin=1e-7)
+    slacks = []
+    bin_shadows = reused.backend._bin_shadows
+    reused.backend._bin_shadows = lambda *a, **k: slacks.append(k["slack"]) or bin_shadows(*a, **k)
+    for step in range(120):
+        reused.step()
+        fresh.step()
+        b = reused.backend
+        binning = b._binned["fc"][1]
+        pos = reused.state.position[b.cells.order]  # where the sorted rows are now
+        inside = np.all((pos[:, None, :] >= binning["fc_lo"][None]) & (pos[:, None, :] <= binning["fc_hi"][None]), axis=2)
+        listed = np.zeros((len(binning["fc_start"]) - 1, len(binning["fc_lo"])), bool)
+        cells = np.repeat(np.arange(len(listed)), np.diff(binning["fc_start"]))
+        listed[cells, binning["fc_items"]] = True
+        i, f = np.nonzero(inside)  # every face a particle is near is listed in its (build-time) cell
+        assert np.all(listed[b.cells.scell[i], f]), step
+    b = reused.backend
+    assert slacks[-1] == 0.5 * (b.verlet.cutoff - b.reach(reused.state)) > 0.5 * b.verlet.skin * b.shadow_reach(reused.state)
+    assert b.describe()["neighbour_lists"]["rebuilds"] < 30
+    assert np.abs(fresh.positions - reused.positions).max() < 1e-10
+    assert np.abs(fresh.velocities).max() > 1.0  # it moved: falling on the container's floor

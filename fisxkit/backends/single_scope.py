@@ -121,15 +121,15 @@ class SingleScope(Backend):
         """Re-read every dynamic's constants (after a controller changed them)."""
         self.params = {f"P{i}": fusion.param_array(d.constants) for i, d in enumerate(self.model.dynamics)}
 
-    def _bin_shadows(self, state, reach, pos=None) -> dict:
+    def _bin_shadows(self, state, reach, pos=None, slack=0.0) -> dict:
         """Faces and cylinders binned into the cells their vertex boxes, grown by the shadow
-        dynamics' reach, touch (``pos``: the positions the vertex rows name, default the
+        dynamics' reach and ``slack`` (how far a particle may have moved from the cell it was
+        sorted into), touch (``pos``: the positions the vertex rows name, default the
         state's). Geometry whose vertices are all fixed keeps its binning while the grid stays
         the same."""
         if not self._shadow:
             return {}
         out = dict(self._shadow, rank=self.cells.rank, sh2=reach * reach)
-        slack = self._slack(reach)
         grid = (self.cells.dims, self.cells.size, tuple(self.cells.origin), reach, slack)
         for verts, prefix in (("tri", "fc"), ("seg", "sc")):
             if verts not in self._shadow:
@@ -143,11 +143,6 @@ class SingleScope(Backend):
                                                         f"{prefix}_ranges": ranges, f"{prefix}_lo": lo, f"{prefix}_hi": hi})
             out.update(cached[1])
         return out
-
-    def _slack(self, reach) -> float:
-        """How far a particle may be from the cell it was sorted into: half the lists' skin
-        (``reach``: the dynamics' whose boxes are binned)."""
-        return 0.5 * self.verlet.skin * reach if self.lists else 0.0
 
     def near(self, state, skin) -> np.ndarray:
         """Free particles within (1 + skin) contact distance of another particle, or of a face or
@@ -211,7 +206,9 @@ class SingleScope(Backend):
         if self.verlet.stale(state.position, rc, state.generation):
             self._rebuild(state, rc)
             t0 = self.timings.tick("neighbour lists (rebuilds)", t0)
-        shadow = self._bin_shadows(state, self.shadow_reach(state)) if self._shadow else {}
+        # the lists hold while every particle is within (cutoff - rc) / 2 of where it was sorted
+        slack = 0.5 * max(self.verlet.cutoff - rc, 0.0)
+        shadow = self._bin_shadows(state, self.shadow_reach(state), slack=slack) if self._shadow else {}
         t0 = self.timings.tick("skin check and binning", t0)
         c = self.cells
         base = dict(n=n, nchunks=self.nchunks, chunk=self.chunk, coloured=self.coloured, order=c.order, scell=c.scell,
