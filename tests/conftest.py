@@ -26,6 +26,24 @@ dynamics: {gravity: {}}
 
 # every kind of dynamic at once (fluid, heat, faces, cylinders and their pairs, binders, an
 # emitter and a sink): the decomposition tests run it on every backend and rank count
+def crossing_rods(dt, backend=""):
+    """Two rods (one cylinder each) crossing at right angles, approaching head-on at 2 m/s."""
+    return textwrap.dedent(f"""
+        scene: {{name: cross}}
+        integrator: {{step: fixed, dt: {dt}}}
+        {backend}
+        materials: {{rod: {{radius: 0.05, mass: 1.0}}}}
+        nodes:
+          - {{name: a, kind: particles, material: rod, points: [[-1, 0, 0], [1, 0, 0]], cylinders: [[0, 1]],
+             velocities: [[0, 0, 1], [0, 0, 1]]}}
+          - {{name: b, kind: particles, material: rod, points: [[0.2, -1, 0.5], [0.2, 1, 0.5]], cylinders: [[0, 1]],
+             velocities: [[0, 0, -1], [0, 0, -1]]}}
+        dynamics:
+          repulsion: {{stiffness: 1.0e5, restitution: 1.0}}
+          cylinder-cylinder: {{}}
+        """)
+
+
 MIXED = """
 scene: {name: mixed, seed: 5}
 time: {frames: 10, frame_time: 0.02}

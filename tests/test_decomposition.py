@@ -6,7 +6,7 @@ import numba
 import numpy as np
 import pytest
 
-from conftest import MIXED, scene
+from conftest import MIXED, crossing_rods, scene
 from fisxkit.backends import single_scope
 
 BACKENDS = {"single": "{type: single-scope}", "tiles-1": "{type: multi-scope, tiles: [1, 1, 1]}",
@@ -108,21 +108,7 @@ def test_over_50_frames_the_books_and_diagnostics_agree():
 def test_cylinder_pairs_meet_in_a_tile_with_no_particles_of_its_own():
     """Two rods crossing in mid-air, the grid cut into single-cell tiles: the cell where their
     contact is counted belongs to a tile that owns no particle; the contact still happens."""
-    text = """
-        scene: {name: cross}
-        integrator: {step: fixed, dt: 4.0e-4}
-        BACKEND
-        materials: {rod: {radius: 0.05, mass: 1.0}}
-        nodes:
-          - {name: a, kind: particles, material: rod, points: [[-1, 0, 0], [1, 0, 0]], cylinders: [[0, 1]],
-             velocities: [[0, 0, 1], [0, 0, 1]]}
-          - {name: b, kind: particles, material: rod, points: [[0.2, -1, 0.5], [0.2, 1, 0.5]], cylinders: [[0, 1]],
-             velocities: [[0, 0, -1], [0, 0, -1]]}
-        dynamics:
-          repulsion: {stiffness: 1.0e5, restitution: 1.0}
-          cylinder-cylinder: {}
-        """
-    sims = [scene(text.replace("BACKEND", f"backend: {b}")) for b in
+    sims = [scene(crossing_rods(4.0e-4, f"backend: {b}")) for b in
             ("{type: single-scope}", "{type: multi-scope, tile_size: 0.1}")]
     for sim in sims:
         for _ in range(1000):

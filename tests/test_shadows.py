@@ -4,7 +4,7 @@ import math
 import numpy as np
 import pytest
 
-from conftest import scene
+from conftest import crossing_rods, scene
 from fisxkit_plugins.kernels import shadows as sh
 
 pytestmark = pytest.mark.usefixtures("backend")  # every test on every backend (conftest.py)
@@ -227,19 +227,7 @@ def test_free_cylinder_struck_conserves_momentum_and_feeds_back_linearly():
 
 
 def test_crossing_cylinders_collide_and_conserve_momentum():
-    sim = scene("""
-        scene: {name: cross}
-        integrator: {step: fixed, dt: 1.0e-4}
-        materials: {rod: {radius: 0.05, mass: 1.0}}
-        nodes:
-          - {name: a, kind: particles, material: rod, points: [[-1, 0, 0], [1, 0, 0]], cylinders: [[0, 1]],
-             velocities: [[0, 0, 1], [0, 0, 1]]}
-          - {name: b, kind: particles, material: rod, points: [[0.2, -1, 0.5], [0.2, 1, 0.5]], cylinders: [[0, 1]],
-             velocities: [[0, 0, -1], [0, 0, -1]]}
-        dynamics:
-          repulsion: {stiffness: 1.0e5, restitution: 1.0}
-          cylinder-cylinder: {}
-        """)
+    sim = scene(crossing_rods(1.0e-4))
     p0 = sim.momentum()
     for _ in range(4000):
         sim.step()
