@@ -88,8 +88,10 @@ class SingleScope(Backend):
                 if f not in self._sorted or len(self._sorted[f]) != cap:
                     self._sorted[f] = np.empty((cap,) + arr.shape[1:], dtype)
             for o in self.plan.outputs(terms):
-                if o.name not in self._buffers or len(self._buffers[o.name]) != cap:
-                    self._buffers[o.name] = np.zeros((cap,) + tuple(o.shape))
+                _kept(self._buffers, o.name, (cap,) + tuple(o.shape))
+        if self.kinds:  # the geometry vertices' rows (state rows; their sorted rows change on every rebuild)
+            self._vertex_rows = np.unique(np.concatenate([self._shadow[k].ravel() for k in ("tri", "seg")
+                                                          if k in self._shadow]))
 
     def index_rows(self, tables, rows, fixed):
         """What is indexed by row, from ``tables`` whose particle columns are rows (of ``rows``,
@@ -232,7 +234,8 @@ class SingleScope(Backend):
         """Sort into cells of edge reach + skin, build the lists, cut the rows into chunks at
         least a span long, give the shadow vertices their slots."""
         pos = state.position
-        cutoff = rc * (1.0 + self.verlet.skin)
+        self.verlet.built(pos, rc, state.generation)
+        cutoff = self.verlet.cutoff
         self.cells.build(pos, cutoff)
         spos = pos[self.cells.order]
         for nl in self.lists.values():
@@ -244,20 +247,19 @@ class SingleScope(Backend):
         if not self.coloured:
             self.nchunks = BUFFERED
         self.chunk = np.linspace(0, n, self.nchunks + 1).astype(np.int64)
-        outputs = {o.name: o for p in self.plan.phases if self.plan.half(p) for o in self.plan.outputs(self.plan.phases[p])}
         shape = (1, 1) if self.coloured else (self.nchunks, n)  # coloured: unused placeholders
-        for name, o in outputs.items():
-            if name not in self._chunk_bufs or self._chunk_bufs[name].shape[:2] != shape:
-                self._chunk_bufs[name] = np.zeros(shape + tuple(o.shape))
+        for p in self.plan.phases:
+            if self.plan.half(p):
+                for o in self.plan.outputs(self.plan.phases[p]):
+                    _kept(self._chunk_bufs, o.name, shape + tuple(o.shape))
         if self.kinds:
-            verts = np.unique(np.concatenate([self._shadow[k].ravel() for k in ("tri", "seg") if k in self._shadow]))
-            vrows = self.cells.rank[verts]
+            vrows = self.cells.rank[self._vertex_rows]
             vslot = np.full(n, -1, np.int64)
             vslot[vrows] = np.arange(len(vrows))
-            self._vertices = dict(vslot=vslot, vrows=vrows, **{
-                f"chunk_vbuf_{o.name}": np.zeros((self.nchunks, len(vrows)) + tuple(o.shape))
-                for p in self.plan.shadows for o in self.plan.outputs(self.plan.phases[p])})
-        self.verlet.built(pos, rc, state.generation)
+            self._vertices.update(vslot=vslot, vrows=vrows)
+            for p in self.plan.shadows:
+                for o in self.plan.outputs(self.plan.phases[p]):
+                    _kept(self._vertices, f"chunk_vbuf_{o.name}", (self.nchunks, len(vrows)) + tuple(o.shape))
 
     def bonds_and_bodies(self, state, t0):
         """The bond loops and the body forces, on the state's rows."""
@@ -307,6 +309,14 @@ class SingleScope(Backend):
     @property
     def kernel_path(self) -> str:
         return self.kernels.SOURCE_PATH
+
+
+def _kept(store, key, shape):
+    """``store[key]``, a zeroed array of ``shape``, reused while its shape stays the same (the
+    kernels leave their buffers zeroed)."""
+    if key not in store or store[key].shape != shape:
+        store[key] = np.zeros(shape)
+    return store[key]
 
 
 def _bond_csr(table, n, keep=None):
