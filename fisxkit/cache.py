@@ -123,3 +123,22 @@ def import_source(name: str, source: str, path: Path):
         del sys.modules[name]
         raise
     return module
+
+
+def _cached_functions(module) -> list:
+    return [fn for fn in vars(module).values() if getattr(getattr(fn, "_cache", None), "_cache_file", None)]
+
+
+def machine_code_known(module) -> bool | None:
+    """Whether numba's cache holds machine code of any function of a generated kernel module:
+    False on the first run of a composition (everything compiles), None if numba's cache
+    layout could not be read."""
+    try:
+        return any(os.path.exists(fn._cache._cache_file._index_path) for fn in _cached_functions(module))
+    except AttributeError:
+        return None
+
+
+def compiled_since(module, before: int) -> int:
+    """Functions of ``module`` numba compiled (did not find in its cache) beyond ``before``."""
+    return sum(sum(fn.stats.cache_misses.values()) for fn in _cached_functions(module)) - before

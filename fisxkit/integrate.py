@@ -5,7 +5,7 @@
 order for position-dependent forces; velocity-dependent forces see the half-step velocity).
 """
 import numpy as np
-from numba import njit, prange
+from numba import njit, prange, typeof
 
 
 @njit(parallel=True, cache=True)
@@ -80,3 +80,16 @@ def drift(pos, vel, inv_mass, dt):
             continue
         for k in range(3):
             pos[i, k] += dt * vel[i, k]
+
+
+def compile_for(state, verlet: bool) -> None:
+    """Compile (or load from the cache) the step check and the integrator for ``state``'s
+    arrays without running them (a run's setup, so that the first step times only a step)."""
+    s = state
+    dt = typeof(0.0)
+    check_step.compile((*map(typeof, (s.position, s.velocity, s.force, s.inv_mass, s.radius)), dt, dt))
+    if verlet:
+        kick.compile((*map(typeof, (s.velocity, s.force, s.inv_mass)), dt))
+        drift.compile((*map(typeof, (s.position, s.velocity, s.inv_mass)), dt))
+    else:
+        semi_implicit_euler.compile((*map(typeof, (s.position, s.velocity, s.force, s.inv_mass)), dt))

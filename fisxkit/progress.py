@@ -1,9 +1,13 @@
 """Run progress: a tqdm bar on a terminal, plain lines otherwise (logs, CI). A long frame
-shows its steps while it runs (at most every second on a terminal, every 30 s in a log)."""
+shows its steps while it runs (at most every second on a terminal, every 30 s in a log).
+steps/s is the recent rate: over the frames of the last ``WINDOW`` seconds (at least one)."""
 from __future__ import annotations
 
 import sys
 import time
+from collections import deque
+
+WINDOW = 10.0  # seconds of wall time the steps/s figure covers
 
 
 class Progress:
@@ -16,10 +20,19 @@ class Progress:
             self.bar = tqdm(total=total, initial=initial, unit="frame", file=self.stream, dynamic_ncols=True)
             self.every = 1.0
         self.last = time.monotonic()
+        self.recent = deque([(0.0, 0)])  # (wall, steps) at the end of recent frames
+
+    def rate(self, wall, steps) -> float:
+        """Steps per second over the frames that ended in the last WINDOW seconds."""
+        self.recent.append((wall, steps))
+        while len(self.recent) > 2 and wall - self.recent[1][0] >= WINDOW:
+            self.recent.popleft()
+        w0, s0 = self.recent[0]
+        return (steps - s0) / (wall - w0) if wall > w0 else 0.0
 
     def update(self, sim, frames, wall, steps, particles=None):
         s = sim.state
-        rate = steps / wall if wall > 0 else 0.0
+        rate = self.rate(wall, steps)
         n = s.n if particles is None else particles
         info = f"t={s.time:.4g}s steps/s={rate:,.0f} particles={n} dt={sim.last_dt:.3g} ({sim.stepper.limit})"
         self.last = time.monotonic()

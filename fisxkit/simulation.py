@@ -23,7 +23,9 @@ Step order (every step)::
 from __future__ import annotations
 
 import math
+import os
 import time as _time
+from collections.abc import Mapping
 
 import numpy as np
 
@@ -136,13 +138,22 @@ class Context:
         """Remove the particles of mask ``drop`` (only :meth:`removable` ones); returns how many."""
         return self._sim.remove_particles(drop)
 
+    def set_params(self, dynamic, **values):
+        """Change parameters of a declared dynamic from the next force pass (the one documented
+        way for a controller; see :meth:`Simulation.set_params`)."""
+        self._sim.set_params(dynamic, **values)
+
 
 class Simulation:
-    """A loaded scene. ``step()`` advances one step; ``advance_frame()`` one frame;
-    ``positions``/``velocities`` are the live numpy arrays (``state.id`` holds each row's
-    particle id; when emitters or sinks change the count, re-read them after a step)."""
+    """A loaded scene (:func:`fisxkit.load_scene`). ``run(frames, out=...)`` runs it as
+    ``fisxkit run`` does; ``step()`` advances one step, ``advance_frame()`` one frame;
+    ``params`` and ``set_params`` change a dynamic's parameters; ``add_callback`` calls a
+    function every so many frames or steps. ``positions``/``velocities`` are the live numpy
+    arrays (``state.id`` holds each row's particle id; when emitters or sinks change the count,
+    re-read them after a step)."""
 
     def __init__(self, config, registry=None):
+        t0 = _time.perf_counter()
         self.registry = registry or default_registry()
         self.config = config
         self.comm = world()
@@ -175,6 +186,10 @@ class Simulation:
         self.dt_range = [math.inf, 0.0]
         self.steps_in_frame = 0
         self.compute_seconds = 0.0
+        self.force_evaluations = 0  # force passes so far (the accuracy report's cost axis)
+        self.param_changes = {}  # dynamic -> {parameter: value} set during the run (saved in checkpoints)
+        self.callbacks = []  # (function, every, "frame" | "step")
+        self.setup = {"build_s": _time.perf_counter() - t0}  # seconds before the first step (run.json)
 
     # -- stepping -------------------------------------------------------------------
     def _run_controllers(self, point):
@@ -189,7 +204,7 @@ class Simulation:
         """One step of at most ``remaining`` seconds; returns the step taken."""
         s = self.state
         self._run_controllers("start-of-step")
-        self.backend.forces(s)
+        self.forces()
         self._close()
         self._run_controllers("after-forces")
         t0 = _time.perf_counter()
@@ -213,7 +228,7 @@ class Simulation:
             for k, w in enumerate(self.substeps):  # Forest-Ruth: three Verlet steps of w dt
                 if k:  # the force pass times itself
                     self.timings.tick("step size, check, integrate", t0)
-                    self.backend.forces(s)
+                    self.forces()
                     self._close()
                     t0 = _time.perf_counter()
                 integrate.kick(s.velocity, s.force, s.inv_mass, 0.5 * w * dt)
@@ -230,7 +245,37 @@ class Simulation:
         self.dt_range[0] = min(self.dt_range[0], dt)
         self.dt_range[1] = max(self.dt_range[1], dt)
         self.steps_in_frame += 1
+        for fn, every, unit in self.callbacks:
+            if unit == "step" and s.step % every == 0:
+                fn(self)
         return dt
+
+    def prepare_kernels(self, say=None) -> dict:
+        """Compile every kernel of this scene, or load it from numba's cache: two force passes at
+        the current state (side-effect free: they only fill the accumulators the next step
+        fills again) and the integrator's kernels, so that the steps time only the steps. ``say(text)`` is told
+        what is about to happen. Returns ``{"seconds", "compiled"}`` (``compiled``: how many
+        functions numba compiled rather than loaded), also kept in ``setup``."""
+        from .cache import compiled_since, machine_code_known
+        module = self.backend.kernels
+        known = machine_code_known(module)
+        if say is not None:
+            say("compiling kernels (first run of this composition; cached for the next) ..." if known is False
+                else "loading kernels from the cache (compiling what is missing) ...")
+        before = compiled_since(module, 0)
+        t0 = _time.perf_counter()
+        for _ in range(2):  # the second pass reuses what the first built (the lists' skin check compiles then)
+            self.backend.forces(self.state)
+        integrate.compile_for(self.state, self.verlet)
+        self.timings.clear()  # that pass timed compilation, not a step
+        done = {"seconds": _time.perf_counter() - t0, "compiled": compiled_since(module, before)}
+        self.setup.update(kernels_s=done["seconds"], compiled=done["compiled"])
+        return done
+
+    def forces(self):
+        """One force pass at the current state (every accumulator refilled)."""
+        self.backend.forces(self.state)
+        self.force_evaluations += 1
 
     def advance_frame(self, during=None):
         """Steps until the current frame's end time, which is hit exactly; ``during(sim)`` is
@@ -332,13 +377,75 @@ class Simulation:
         """Bring velocities to the current time (velocity Verlet leaves them half a step behind
         between steps; frames always end synchronized)."""
         if self._open:
-            self.backend.forces(self.state)
+            self.forces()
             self._close()
 
-    def run(self, frames=None):
-        """Advance ``frames`` frames (default: the scene's) with no output."""
-        for _ in range(frames if frames is not None else self.config.time["frames"]):
-            self.advance_frame()
+    # -- the Python API ---------------------------------------------------------------
+    @property
+    def params(self):
+        """Each declared dynamic's current parameters by name: ``sim.params["viscosity"]["alpha"]``;
+        ``sim.params["viscosity"].update(alpha=0.2)`` is :meth:`set_params`."""
+        from .dynamic_params import SceneParams
+        return SceneParams(self)
+
+    def set_params(self, dynamic, **values):
+        """Change parameters of the declared ``dynamic``, effective from the next force pass.
+        Values are checked as in the scene file, with the same messages
+        (:class:`~fisxkit.errors.SceneError`); a per-particle field, a per-binder column or a
+        parameter read only at build time is refused. Saved in checkpoints."""
+        from .dynamic_params import set_params
+        set_params(self, dynamic, values)
+
+    def add_callback(self, fn, every=1, on="frame"):
+        """Call ``fn(sim)`` every ``every`` frames (after the frame's outputs) or steps
+        (``on="step"``, after the step). Returns ``fn``; ``remove_callback(fn)`` drops it."""
+        if on not in ("frame", "step"):
+            raise ValueError(f"add_callback: on must be 'frame' or 'step', got {on!r}")
+        if isinstance(every, bool) or not isinstance(every, int) or every < 1:
+            raise ValueError(f"add_callback: every must be an integer >= 1, got {every!r}")
+        self.callbacks.append((fn, every, on))
+        return fn
+
+    def remove_callback(self, fn):
+        self.callbacks = [c for c in self.callbacks if c[0] is not fn]
+
+    def frame_callbacks(self):
+        """Run the frame callbacks due at the frame just ended."""
+        for fn, every, unit in self.callbacks:
+            if unit == "frame" and self.state.frame % every == 0:
+                fn(self)
+
+    def run(self, frames=None, out=None, *, until=None, resume=False, overwrite=False, progress=False) -> str:
+        """Advance ``frames`` more frames (default: on to the scene's ``time.frames``), or to frame
+        ``until`` (what ``fisxkit run --frames`` means). With ``out`` (a folder), write what
+        ``fisxkit run`` writes (frames, series.pvd, diagnostics.csv, checkpoints, run.json, the
+        render section's pictures) and return its closing summary; ``resume`` first restores the
+        folder's checkpoint, ``overwrite`` lets a fresh run replace another scene's run there,
+        ``progress`` prints progress to stderr. Without ``out`` nothing is written and the
+        summary is empty. Frame callbacks run after every frame either way."""
+        if frames is not None and until is not None:
+            raise ValueError("run: give frames (how many more) or until (the last frame), not both")
+        runner = None
+        if out is not None:
+            from .runner import Runner
+            runner = Runner(self, out, verbose=progress)
+            runner.prepare(resume=resume, overwrite=overwrite)
+        elif resume or overwrite:
+            raise ValueError("run: resume and overwrite need an output folder (out=...)")
+        target = until if until is not None else (
+            self.config.time["frames"] if frames is None else self.state.frame + frames)
+        if runner is None:
+            while self.state.frame < target:
+                self.advance_frame()
+                self.frame_callbacks()
+            return ""
+        if self.state.frame >= target:
+            runner.release()
+            return f"{self.config.file}: already at frame {self.state.frame} of {target}; nothing to do"
+        if progress and self.comm.rank == 0:
+            from .progress import Progress
+            runner.progress = Progress(target, self.state.frame)
+        return runner.run(target)
 
     # -- inspection -----------------------------------------------------------------
     @property
@@ -447,10 +554,37 @@ class Simulation:
         return f"'{name}' (|F| = {worst:.3g} N)" if math.isfinite(worst) else f"'{name}' (non-finite force)"
 
 
-def load_scene(path, registry=None) -> Simulation:
-    """Validate and build the scene at ``path``; returns a :class:`Simulation`."""
-    return Simulation(schema.load(path, registry), registry)
+def load_scene(source, registry=None) -> Simulation:
+    """Validate and build a scene: ``source`` is a scene file's path, a mapping of the file's
+    sections (``{"scene": {...}, "nodes": [...], ...}``; numpy values allowed) or the YAML
+    text itself. Problems raise :class:`~fisxkit.errors.SceneError` with the messages
+    ``fisxkit validate`` prints (no line numbers for a mapping)."""
+    t0 = _time.perf_counter()
+    if isinstance(source, Mapping):
+        config = schema.validate_mapping(source, registry)
+    elif isinstance(source, str) and _is_yaml_text(source):
+        config = schema.validate(source, "<scene>", registry)
+    elif isinstance(source, (str, os.PathLike)):
+        config = schema.load(source, registry)
+    else:
+        raise TypeError(f"load_scene: expected a path, a mapping or YAML text, got {type(source).__name__}")
+    return _built(config, registry, t0)
+
+
+def _built(config, registry, t0) -> Simulation:
+    checked = _time.perf_counter() - t0
+    sim = Simulation(config, registry)
+    sim.setup = {"check_s": checked, **sim.setup}
+    return sim
+
+
+def _is_yaml_text(text: str) -> bool:
+    """A string is YAML text rather than a path when it spans lines or holds a mapping's
+    ``key: value`` and names no file."""
+    return "\n" in text or (": " in text and not os.path.exists(text))
 
 
 def from_text(text, file="<scene>", registry=None) -> Simulation:
-    return Simulation(schema.validate(text, file, registry), registry)
+    """A scene from its YAML text (``file`` names it in messages)."""
+    t0 = _time.perf_counter()
+    return _built(schema.validate(text, file, registry), registry, t0)

@@ -128,7 +128,7 @@ class MultiScope(SingleScope):
             arrays = [self.static[f][:n_ext] if f in self.static else fields[f] for f in gather]
             copies = [self._room(f"s_{f}", rows, a.shape[1:], a.dtype) for f, a in zip(gather, arrays)]
             getattr(kernels, f"gather_phase{phase}")(tiling.src, *arrays, *copies)
-            env = dict(args, rc2=rc * rc, **self.params, **{f"s_{f}": a for f, a in zip(gather, copies)})
+            env = dict(args, rc2=rc * rc, **self.constant_arrays, **{f"s_{f}": a for f, a in zip(gather, copies)})
             outputs = self.plan.outputs(terms)
             for o in outputs:
                 acc = env[f"own_{o.name}"] = self._room(f"own_{o.name}", rows, tuple(o.shape), np.float64)

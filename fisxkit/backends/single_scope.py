@@ -12,7 +12,6 @@ import numpy as np
 
 from .. import fusion
 from ..comm import local_ranks
-from ..errors import PluginError
 from ..state import PARTICLE_COLUMNS
 from ..timing import Timings
 from .base import Backend
@@ -121,7 +120,7 @@ class SingleScope(Backend):
 
     def update_params(self):
         """Re-read every dynamic's constants (after a controller changed them)."""
-        self.params = {f"P{i}": fusion.param_array(d.constants) for i, d in enumerate(self.model.dynamics)}
+        self.constant_arrays = {f"P{i}": fusion.param_array(d.constants) for i, d in enumerate(self.model.dynamics)}
 
     def _bin_shadows(self, state, reach, pos=None, slack=0.0) -> dict:
         """Faces and cylinders binned into the cells their vertex boxes, grown by the shadow
@@ -214,7 +213,7 @@ class SingleScope(Backend):
         t0 = self.timings.tick("skin check and binning", t0)
         c = self.cells
         base = dict(n=n, nchunks=self.nchunks, chunk=self.chunk, coloured=self.coloured, order=c.order, scell=c.scell,
-                    nx=c.dims[0], ny=c.dims[1], nz=c.dims[2], rc2=rc * rc, **self.params, **shadow,
+                    nx=c.dims[0], ny=c.dims[1], nz=c.dims[2], rc2=rc * rc, **self.constant_arrays, **shadow,
                     **self._vertices, **{f"so_{name}": buf for name, buf in self._buffers.items()},
                     **{f"chunk_buf_{name}": buf for name, buf in self._chunk_bufs.items()},
                     **{name: state.arrays[name] for name in self.accumulators})
@@ -267,12 +266,12 @@ class SingleScope(Backend):
         for t in self.plan.bonds:
             start, other, row = self._bonds[t.key]
             table = state.local_tables()[t.bound.spec.table]
-            env = dict(n=n, bond_start=start, bond_other=other, bond_row=row, **self.params,
+            env = dict(n=n, bond_start=start, bond_other=other, bond_row=row, **self.constant_arrays,
                        **self.bond_fields(state), **{f"t_{c}": table[c] for c in table})
             self._call(f"bond{t.key}", env, [t])
             t0 = self.timings.tick(f"bonds ({t.bound.spec.name})", t0)
         if self.plan.bodies:
-            env = dict(n=n, **self.params, **state.arrays, **{f"f_{f}": a for f, a in state.arrays.items()})
+            env = dict(n=n, **self.constant_arrays, **state.arrays, **{f"f_{f}": a for f, a in state.arrays.items()})
             self._call("bodies", env, self.plan.bodies)
             self.timings.tick(f"body forces ({', '.join(t.bound.spec.name for t in self.plan.bodies)})", t0)
 
@@ -280,7 +279,7 @@ class SingleScope(Backend):
         """After the step: per-particle updates of advanced fields (temperature from heat)."""
         t0 = time.perf_counter()
         for t in self.plan.advances:
-            env = dict(n=state.n, dt=dt, **self.params, **{f"f_{f}": a for f, a in state.arrays.items()})
+            env = dict(n=state.n, dt=dt, **self.constant_arrays, **{f"f_{f}": a for f, a in state.arrays.items()})
             self._call(f"advance{t.key}", env, [t])
             t0 = self.timings.tick(f"advance ({t.bound.spec.name})", t0)
 
@@ -290,10 +289,7 @@ class SingleScope(Backend):
         try:
             getattr(self.kernels, name)(*(env[a] for a in getattr(self.kernels, f"ARGS_{name}")))
         except NumbaError as exc:
-            who = ", ".join(sorted({f"{t.bound.spec.name!r} ({t.bound.spec.dist})" for t in terms}))
-            first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-            raise PluginError(f"the fused kernel {name} of {self.kernels.SOURCE_PATH} failed to compile "
-                              f"for dynamics {who}: {first}; see `fisxkit kernel SCENE`") from exc
+            raise fusion.compile_failure(exc, self.kernels, name, terms) from exc
 
     def describe(self) -> dict:
         out = super().describe()

@@ -21,6 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import memory
+from ..errors import SceneError
 from ..files import InputError, open_npz
 
 FORMAT = 1
@@ -46,7 +47,7 @@ def write_checkpoint(path, sim, extra=None, state=None):
     meta = {"format": FORMAT, "time": s.time, "step": s.step, "frame": s.frame, "next_id": s.next_id,
             "scene_hash": sim.config.text_hash, "scene": sim.config.scene["name"], "ledger": sim.ctx.ledger,
             "controllers": [c.state() if hasattr(c, "state") else None for c in sim.controller_list],
-            **(extra or {})}
+            "params": sim.param_changes, **(extra or {})}
     arrays = {f"state/{k}": v for k, v in rows.items()}
     for table, cols in tables.items():
         arrays.update({f"table/{table}/{c}": v for c, v in cols.items()})
@@ -115,6 +116,9 @@ def _meta_problem(meta, controllers):
     saved = meta.get("controllers", [None] * len(controllers))
     if not isinstance(saved, list) or len(saved) != len(controllers):
         return "it holds the state of other controllers than the scene declares"
+    params = meta.get("params", {})
+    if not isinstance(params, dict) or not all(isinstance(k, str) and isinstance(v, dict) for k, v in params.items()):
+        return "its parameter changes are not a mapping of dynamics to parameters"
     return None
 
 
@@ -151,6 +155,13 @@ def restore(sim, path):
             except (KeyError, TypeError, ValueError, AttributeError, IndexError):
                 raise InputError(f"{path}: the saved state of controller {i} cannot be read; it cannot be "
                                  f"resumed") from None
+    changes = meta.get("params", {})
+    try:
+        for dynamic, values in changes.items():
+            sim.set_params(dynamic, **values)  # parameters changed during the run, as they were
+    except SceneError as exc:
+        raise InputError(f"{path}: its parameter changes cannot be applied to this scene ({exc}); it cannot "
+                         f"be resumed") from None
     sim.particles_changed()
     return meta
 
