@@ -2,7 +2,6 @@
 coloured by. Each frame is read on its own: the particle count may change between frames."""
 from __future__ import annotations
 
-import base64
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -20,6 +19,7 @@ class Frame:
     time: float
     points: np.ndarray  # (n, 3)
     arrays: dict = field(default_factory=dict)  # point data by name
+    field_data: dict = field(default_factory=dict)  # TimeValue, step; material_names, node_paths (strings)
     binders: np.ndarray = None  # (m, 2) particle indices
     cylinders: np.ndarray = None  # (m, 2)
     faces: np.ndarray = None  # (m, 3)
@@ -80,22 +80,22 @@ def read(path) -> Frame:
     kinds = vtk_to_numpy(kinds) if kinds is not None else np.zeros(0, np.uint8)
     lines = _cells(poly.GetLines(), 2)
     line_kinds = kinds[poly.GetNumberOfVerts():poly.GetNumberOfVerts() + len(lines)]
-    return Frame(path, frame_number(path), _time(path), points, arrays,
+    field_data = _field_data(poly)
+    time = field_data.get("TimeValue", ())
+    return Frame(path, frame_number(path), float(time[0]) if len(time) else 0.0, points, arrays, field_data,
                  binders=lines[line_kinds == 1], cylinders=lines[line_kinds == 2], faces=_cells(poly.GetPolys(), 3))
 
 
-TIME_VALUE = re.compile(rb'Name="TimeValue"[^>]*format="binary">([A-Za-z0-9+/=]+)<')
-
-
-def _time(path) -> float:
-    """The frame's TimeValue field data, decoded here: fisxkit's writer gives it no
-    NumberOfTuples, so VTK's reader sees it empty."""
-    with open(path, "rb") as fh:
-        m = TIME_VALUE.search(fh.read(4096))
-    if not m:
-        return 0.0
-    raw = base64.b64decode(m.group(1))
-    return float(np.frombuffer(raw[8:16], "<f8")[0]) if len(raw) >= 16 else 0.0
+def _field_data(poly) -> dict:
+    """The frame's field data: TimeValue and step as arrays, the names (material_names,
+    node_paths) as tuples of strings."""
+    from vtkmodules.util.numpy_support import vtk_to_numpy
+    fd, out = poly.GetFieldData(), {}
+    for i in range(fd.GetNumberOfArrays()):
+        a = fd.GetAbstractArray(i)
+        out[a.GetName()] = (tuple(a.GetValue(k) for k in range(a.GetNumberOfValues()))
+                            if a.GetDataTypeAsString() == "string" else vtk_to_numpy(a))
+    return out
 
 
 def _cells(cells, k) -> np.ndarray:
