@@ -32,6 +32,7 @@ import numpy as np
 from .errors import FisxError, SimulationFailure
 from .output.checkpoint import restore, write_checkpoint
 from .output.folder import claim
+from .output.times import frame_time
 from .output.vtp import atomic_write_text, write_pvd, write_vtp
 from .timing import table as timing_table
 
@@ -69,11 +70,13 @@ class Runner:
                 ["momentum_x", "momentum_y", "momentum_z", "max_speed"])
 
     def row(self, wall):
-        """This frame's diagnostics, formatted (floats round-trip exactly)."""
+        """This frame's diagnostics, formatted (floats round-trip exactly; the time is the frame's
+        decimal time, fisxkit/output/times.py)."""
         sim, s = self.sim, self.whole
         speed = np.linalg.norm(s.velocity, axis=1)
         lo, hi = sim.dt_range
-        values = ([s.frame, s.time, wall, sim.steps_in_frame, lo if math.isfinite(lo) else 0.0, hi, s.n,
+        t = repr(frame_time(s.frame, sim.config.time["frame_time"]))
+        values = ([s.frame, t, wall, sim.steps_in_frame, lo if math.isfinite(lo) else 0.0, hi, s.n,
                    sim.kinetic_energy(s)] + list(sim.potential_energies(s).values()) + list(sim.momentum(s)) +
                   [float(speed.max()) if s.n else 0.0])
         return [f"{float(v):.17g}" if isinstance(v, (float, np.floating)) else str(v) for v in values]
@@ -86,10 +89,13 @@ class Runner:
         atomic_write_text(self.out / "diagnostics.csv", buf.getvalue())
 
     # -- frames ----------------------------------------------------------------------
-    def _cells(self) -> dict:
-        """Binders, cylinders and faces as index arrays for the .vtp writer."""
+    def _vtp_contents(self) -> dict:
+        """Binders, cylinders and faces as index arrays, the material and node names, and the
+        compression setting: the .vtp writer's keyword arguments."""
         tables = self.whole.local_tables()
-        out = {}
+        model = self.sim.model
+        out = {"names": {"material_names": model.material_names, "node_paths": model.node_paths},
+               "compress": self.sim.config.output["compress"]}
         for name, key, cols in (("binders", "binders", "ab"), ("cylinders", "cylinders", "ab"), ("faces", "faces", "abc")):
             if name in tables:
                 out[key] = np.stack([tables[name][c] for c in cols], axis=1)
@@ -100,8 +106,9 @@ class Runner:
         cfg = self.sim.config.output
         if cfg["vtp"] and s.frame % cfg["every"] == 0:
             name = f"frames/frame_{s.frame:05d}.vtp"
-            write_vtp(self.out / name, s, **self._cells())
-            self.frames_written = [(t, f) for t, f in self.frames_written if f != name] + [(s.time, name)]
+            t = frame_time(s.frame, self.sim.config.time["frame_time"])
+            write_vtp(self.out / name, s, time=t, **self._vtp_contents())
+            self.frames_written = [(t0, f) for t0, f in self.frames_written if f != name] + [(t, name)]
             write_pvd(self.out / "series.pvd", self.frames_written)
             if self.render:
                 self.render.frame(s.frame, self.out / name)
@@ -199,7 +206,7 @@ class Runner:
         for f in sorted((self.out / "frames").glob("frame_*.vtp")):
             k = int(f.stem.split("_")[1])
             if k <= frame:
-                self.frames_written.append((k * self.sim.config.time["frame_time"], f"frames/{f.name}"))
+                self.frames_written.append((frame_time(k, self.sim.config.time["frame_time"]), f"frames/{f.name}"))
 
     def run(self, frames):
         sim = self.sim
@@ -222,7 +229,7 @@ class Runner:
             self.whole = sim.gathered()  # every process failed here together: the last good state
             if self.lead:
                 write_checkpoint(self.out / "failure.npz", sim, {"failure": message}, state=self.whole)
-                write_vtp(self.out / "failure.vtp", self.whole, **self._cells())
+                write_vtp(self.out / "failure.vtp", self.whole, **self._vtp_contents())
             raise
         except KeyboardInterrupt as exc:
             status, message = "interrupted", f"{str(exc) or 'interrupted by the user'}; resume with --resume"

@@ -88,6 +88,7 @@ OUTPUT = (
     Param("dir", "path", None, doc="output folder; default out/<scene name> (the CLI's --out wins)"),
     Param("every", "int", 1, min=1, doc="write a .vtp frame every this many frames"),
     Param("vtp", "bool", True, doc="write frames/frame_NNNNN.vtp and series.pvd"),
+    Param("compress", "bool", True, doc="zlib-compress the .vtp frames' arrays (false: raw, larger, a little faster)"),
     Param("checkpoint_every", "int", 1, min=1, doc="write checkpoint.npz every this many frames"),
 )
 REFERENCE = (
