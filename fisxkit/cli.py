@@ -1,4 +1,4 @@
-"""Command line: ``fisxkit run | validate | plugins | kernel | bench | render``.
+"""Command line: ``fisxkit run | validate | plugins | kernel | bench | render | export``.
 
 ``fisxkit state info | fuse | optimise | set``: the simplex toolkit on saved states
 (``fisxkit/toolkit.py``).
@@ -111,6 +111,12 @@ def _cmd_render(args):
     from .render.cli import options
     job = render_outdir(args.outdir, options(args), frames=args.frames, movie=args.movie)
     print(job.report())
+    return 0
+
+
+def _cmd_export(args):
+    from .output.export import export_gsd
+    print(export_gsd(args.outdir, args.out))
     return 0
 
 
@@ -244,6 +250,11 @@ def parser():
                                        "and a movie")
     render_arguments(rd)
     rd.set_defaults(fn=_cmd_render)
+    ex = sub.add_parser("export", help="a run's frames as a trajectory for other tools (GSD: OVITO, freud, HOOMD-blue)")
+    ex.add_argument("outdir", help="a run's output folder (with frames/frame_NNNNN.vtp)")
+    ex.add_argument("--format", choices=["gsd"], default="gsd", help="trajectory format (default gsd)")
+    ex.add_argument("-o", "--out", help="file to write (default OUTDIR/trajectory.gsd)")
+    ex.set_defaults(fn=_cmd_export)
     st = sub.add_parser("state", help="the simplex toolkit: inspect, fuse, optimise and edit saved states "
                                       "(checkpoint .npz files)")
     sts = st.add_subparsers(dest="state_command", required=True)
