@@ -37,8 +37,10 @@ def _cmd_run(args):
 
 
 def _cmd_validate(args):
+    from .contracts import check
     from .scene.schema import load
     config = load(args.scene)
+    check(config)  # the declared plugins' code, as a run checks it before compiling
     n_nodes = len(config.nodes)
     print(f"{args.scene}: valid ({n_nodes} node{'s' * (n_nodes != 1)}, dynamics: "
           f"{', '.join(config.dynamics) or 'none'}, controllers: "

@@ -26,7 +26,10 @@ from __future__ import annotations
 
 import hashlib
 import inspect
+import itertools
+import re
 import sys
+import textwrap
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -38,6 +41,7 @@ from .emit import (DV, GEOMETRY, Writer, components, emit_call, emit_pair_geomet
                    side_vars, unpack_params)
 from .errors import PluginError
 from .pairgen import pair_sources
+from .scene.params import did_you_mean
 
 
 
@@ -67,7 +71,7 @@ class Plan:
     bonds: list  # [Term]
     bodies: list  # [Term]
     advances: list  # [Term]: per-particle updates after the step (temperature)
-    fields: dict  # field name -> shape, for every state field
+    fields: dict  # field name -> shape: every state field, and geom_node when shadows are declared
     params: dict  # term index -> [(constant name, width)]
     dynamics: list = field(default_factory=list)  # the model's BoundDynamics
 
@@ -88,14 +92,23 @@ class Plan:
         return all(o.reaction in ("opposite", "equal") for o in self.outputs(self.phases[phase]))
 
 
+def who(spec) -> str:
+    """How a plugin error names the plugin: ``plugin 'NAME' of distribution 'DIST'``."""
+    return f"plugin {spec.name!r} of distribution {spec.dist!r}"
+
+
 def _flatten_constants(spec, constants):
     """(name, width) per constant: width 0 for a number, 3 for a vector."""
+    if not isinstance(constants, dict):
+        raise PluginError(f"{who(spec)}: constants(params) in {spec.kernel} returned {type(constants).__name__}, "
+                          f"not a dict of numbers")
     layout = []
     for name, value in constants.items():
         values = value if isinstance(value, (tuple, list)) else [value]
-        if not all(isinstance(v, (int, float)) and not isinstance(v, bool) or v is None for v in values) or None in values:
-            raise PluginError(f"dynamic {spec.name!r}: constant {name!r} = {value!r} is not a number; its "
-                              f"kernel module must define constants(params) that turns parameters into numbers")
+        if not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in values):
+            raise PluginError(f"{who(spec)}: constant {name!r} = {value!r} is not a number; its "
+                              f"kernel module {spec.kernel} must define constants(params) that turns parameters "
+                              f"into numbers")
         layout.append((name, len(value) if isinstance(value, (tuple, list)) else 0))
     return layout
 
@@ -107,60 +120,80 @@ def param_array(constants) -> np.ndarray:
     return np.asarray(vals, dtype=np.float64) if vals else np.zeros(1)
 
 
+BOTH_SIDES = ("_i", "_j")
+
+
+def vocabulary(role, constants, fields, columns=()) -> list:
+    """The argument names a kernel function may take: the rules of matching by name. ``role``
+    is ``pair`` (a pair stage's function), ``reach``, ``bond``, ``body`` or ``advance``;
+    ``fields`` maps the particle fields the kernels can read to their shapes. Returns
+    ``(what, names, suffixes)`` groups: each name is taken with one of its suffixes."""
+    if role == "reach":
+        groups = [("scalar particle fields (as NAME_i or NAME_j)", sorted(f for f, s in fields.items() if s == ()),
+                   BOTH_SIDES)]
+    elif role in ("pair", "bond"):
+        groups = [("geometry", list(GEOMETRY), ("",)),
+                  ("particle fields (as NAME_i or NAME_j)", sorted(fields), BOTH_SIDES)]
+        if role == "bond":
+            groups.append(("table columns", sorted(columns), ("",)))
+    else:
+        groups = ([("the step", ["dt"], ("",))] if role == "advance" else []) + \
+            [("particle fields", sorted(fields), ("",))]
+    return groups + [("constants of the plugin", list(constants), ("",))]
+
+
+def check_args(spec, function, args, groups):
+    """Every name in ``args`` (those of ``function``) is one of ``groups``; else a plugin error
+    that lists what the function may take and the closest name."""
+    allowed = [n + s for _, names, suffixes in groups for n in names for s in suffixes]
+    for a in args:
+        if a not in allowed:
+            offer = "; ".join(f"{what}: {', '.join(names)}" for what, names, _ in groups if names)
+            raise PluginError(f"{who(spec)}: {function}() in {spec.kernel} takes {a!r}, which matches no name "
+                              f"fisxkit passes; it may take {offer}" + did_you_mean(a, allowed))
+
+
+def kernel_args(spec, module, name, because=""):
+    """The argument names of function ``name`` of a plugin's kernel module (which must define it)."""
+    fn = getattr(module, name, None)
+    if not callable(fn):
+        defined = [k for k, v in vars(module).items() if callable(v) and not k.startswith("_")]
+        raise PluginError(f"{who(spec)}: kernel module {spec.kernel} defines no {name}() function{because}"
+                          + did_you_mean(name, defined))
+    return list(inspect.signature(fn).parameters)
+
+
 def plan(model, state) -> Plan:
+    """The scene's loops, with every plugin's contract checked (each function present, each
+    argument a name fisxkit passes, each constant a number); nothing is compiled."""
     fields = {name: arr.shape[1:] for name, arr in state.arrays.items()}
-    fields["geom_node"] = ()  # backend-provided: node of the geometry a particle is a vertex of
+    shadowed = any(d.spec.form == "shadow" for d in model.dynamics)
+    pair_fields = dict(fields, geom_node=()) if shadowed else fields  # backend-provided with shadows
     phases, bonds, bodies, advances, params, shadows = {}, [], [], [], {}, {}
     for index, bound in enumerate(model.dynamics):
         spec, module = bound.spec, bound.module
-        known = set(bound.constants)
-        table = state.tables.get(spec.table, {}) if spec.form == "bond" else {}
         params[index] = _flatten_constants(spec, bound.constants)
         if spec.form == "shadow":
             kind = "cylinder_pairs" if spec.name == "cylinder-cylinder" else spec.table
             shadows.setdefault(spec.phase, {})[kind] = index
             continue
+        columns = state.tables.get(spec.table, {}) if spec.form == "bond" else {}
         for number, stage in enumerate(spec.all_stages()):
-            fn = getattr(module, stage.function, None)
-            if fn is None:
-                raise PluginError(f"dynamic {spec.name!r}: kernel module {spec.kernel} defines no "
-                                  f"{stage.function}() function")
-            args = list(inspect.signature(fn).parameters)
-            for a in args:
-                if spec.form == "body":
-                    ok = a in known or a in fields
-                else:
-                    ok = (a in known or a in GEOMETRY or a in table
-                          or (a[-2:] in ("_i", "_j") and a[:-2] in fields))
-                if not ok:
-                    raise PluginError(f"dynamic {spec.name!r}: {stage.function}() needs {a!r}, which is no "
-                                      f"geometry quantity, particle field, table column or constant of the plugin")
+            args = kernel_args(spec, module, stage.function)
+            check_args(spec, stage.function, args,
+                       vocabulary(spec.form, bound.constants, pair_fields if spec.form == "pair" else fields, columns))
             term = Term(index, f"{index}_{number}", bound, stage, args)
             if spec.form == "pair":
-                reach = getattr(module, stage.reach, None)
-                if reach is None:
-                    raise PluginError(f"dynamic {spec.name!r}: kernel module {spec.kernel} defines no "
-                                      f"{stage.reach}() function")
-                term.reach_args = list(inspect.signature(reach).parameters)
-                for a in term.reach_args:
-                    if a not in known and not (a[-2:] in ("_i", "_j") and plan_scalar(fields, a[:-2])):
-                        raise PluginError(f"dynamic {spec.name!r}: {stage.reach}() needs {a!r}; a range may "
-                                          f"depend only on constants and scalar particle fields (radius_i)")
+                term.reach_args = kernel_args(spec, module, stage.reach)
+                check_args(spec, stage.reach, term.reach_args, vocabulary("reach", bound.constants, fields))
                 phases.setdefault(stage.phase, []).append(term)
             elif spec.form == "bond":
                 bonds.append(term)
             else:
                 bodies.append(term)
         if spec.advances:
-            fn = getattr(module, "advance", None)
-            if fn is None:
-                raise PluginError(f"dynamic {spec.name!r} advances {', '.join(spec.advances)} but its kernel "
-                                  f"module {spec.kernel} defines no advance() function")
-            args = list(inspect.signature(fn).parameters)
-            for a in args:
-                if a != "dt" and a not in known and a not in fields:
-                    raise PluginError(f"dynamic {spec.name!r}: advance() needs {a!r}, which is no particle "
-                                      f"field or constant of the plugin")
+            args = kernel_args(spec, module, "advance", f", which it needs to advance {', '.join(spec.advances)}")
+            check_args(spec, "advance", args, vocabulary("advance", bound.constants, fields))
             advances.append(Term(index, f"{index}_a", bound, None, args))
     for phase, kinds in shadows.items():
         names = ", ".join(model.dynamics[i].spec.name for i in kinds.values())
@@ -171,11 +204,8 @@ def plan(model, state) -> Plan:
         if not all(o.reaction in ("opposite", "equal") for t in phases[phase] for o in t.outputs):
             raise PluginError(f"{names}: every dynamic of phase {phase} must have a reaction rule to feed "
                               f"shadow contacts back to the vertices")
-    return Plan(dict(sorted(phases.items())), shadows, bonds, bodies, advances, fields, params, list(model.dynamics))
-
-
-def plan_scalar(fields, name) -> bool:
-    return name in fields and fields[name] == ()
+    return Plan(dict(sorted(phases.items())), shadows, bonds, bodies, advances, pair_fields, params,
+                list(model.dynamics))
 
 
 def _bond_source(w, plan, t, tables):
@@ -321,6 +351,29 @@ def generate(plan: Plan, tables) -> str:
     for t in plan.advances:
         _advance_source(w, plan, t)
     return w.text()
+
+
+def compile_failure(exc, module, kernel, terms) -> PluginError:
+    """The error for numba's failure (``exc``) to compile ``kernel`` of a generated ``module``
+    whose loops call ``terms``: the plugin function at fault, found from the generated lines
+    numba names, and numba's explanation (what follows its "Failed in ... pipeline" lines)."""
+    text = str(exc).strip()
+    reason = "\n".join(itertools.dropwhile(lambda line: line.startswith("Failed in "), text.splitlines()))
+    said = "; numba says:\n" + textwrap.indent(reason.strip() or type(exc).__name__, "    ")
+    calls = {f"_f{t.key}": (t, t.stage.function) for t in terms if t.stage is not None}
+    calls |= {f"_reach{t.key}": (t, t.stage.reach) for t in terms if t.stage is not None}
+    calls |= {f"_adv{t.key}": (t, "advance") for t in terms if t.stage is None}
+    source = module.SOURCE.splitlines()
+    for match in re.finditer(rf'{re.escape(Path(module.SOURCE_PATH).name)}(?:", line | \()(\d+)', text):
+        number = int(match.group(1))
+        called = re.search(r"\b(_(?:f|reach|adv)\d+_\w+?)\(", source[number - 1]) if number <= len(source) else None
+        if called and called.group(1) in calls:
+            t, function = calls[called.group(1)]
+            return PluginError(f"{who(t.bound.spec)}: {function}() in {t.bound.spec.kernel} does not compile in "
+                               f"the fused kernel {kernel} (line {number} of {module.SOURCE_PATH}; `fisxkit kernel "
+                               f"SCENE` prints it)" + said)
+    names = ", ".join(sorted({who(t.bound.spec) for t in terms}))
+    return PluginError(f"the fused kernel {kernel} of {module.SOURCE_PATH} failed to compile ({names})" + said)
 
 
 def _source_hash(source: str, plan: Plan) -> str:
