@@ -14,24 +14,14 @@ from .errors import FisxError, SceneError, SimulationFailure
 
 
 def _cmd_run(args):
-    from .progress import Progress
-    from .runner import Runner
+    from .runner import default_out
     from .simulation import load_scene
 
     sim = load_scene(args.scene)
-    frames = args.frames if args.frames is not None else sim.config.time["frames"]
-    runner = Runner(sim, args.out)
-    runner.prepare(resume=args.resume, overwrite=args.overwrite)
-    lead = sim.comm.rank == 0  # under MPI the first process speaks for all
-    if sim.state.frame >= frames:
-        runner.release()
-        if lead:
-            print(f"{args.scene}: already at frame {sim.state.frame} of {frames}; nothing to do")
-        return 0
-    if lead:
-        runner.progress = Progress(frames, sim.state.frame)
-    text = runner.run(frames)
-    if lead:
+    sim.command = args.argv
+    text = sim.run(until=args.frames, out=args.out or default_out(sim.config), resume=args.resume,
+                   overwrite=args.overwrite, progress=True)
+    if sim.comm.rank == 0:  # under MPI the first process speaks for all
         print(text)
     return 0
 
@@ -70,6 +60,17 @@ def _cmd_plugins(args):
     return 0
 
 
+def _cmd_schema(args):
+    from .scene.jsonschema import dumps, generate
+    text = dumps(generate())
+    if args.out:
+        with open(args.out, "w", encoding="utf-8") as f:
+            f.write(text)
+    else:
+        sys.stdout.write(text)
+    return 0
+
+
 def _describe_param(p, required) -> str:
     default = "required" if p.default is required else f"default {p.default!r}"
     unit = f" [{p.unit}]" if p.unit else ""
@@ -101,7 +102,7 @@ def _cmd_report(args):
         raise ValueError("report accuracy needs a SCENE")
     from .report import accuracy
     out = args.out or f"out/{__import__('pathlib').Path(args.scene).stem}-accuracy"
-    rows = accuracy(args.scene, out, rungs=args.rungs, repeats=args.repeats, frames=args.frames)
+    rows = accuracy(args.scene, out, rungs=args.rungs, repeats=args.repeats, frames=args.frames, cost=args.cost)
     ok = sum(r["status"] == "ok" for r in rows)
     print(f"{ok} of {len(rows)} settings ran; report in {out}/accuracy.md, accuracy.csv, accuracy.png")
     print(open(f"{out}/accuracy.md").read())
@@ -215,6 +216,9 @@ def parser():
     v.set_defaults(fn=_cmd_validate)
     pl = sub.add_parser("plugins", help="list every installed plugin with its parameters")
     pl.set_defaults(fn=_cmd_plugins)
+    sc = sub.add_parser("schema", help="print a JSON Schema of scene files for editors, from the installed plugins")
+    sc.add_argument("-o", "--out", help="file to write (default: standard output)")
+    sc.set_defaults(fn=_cmd_schema)
     k = sub.add_parser("kernel", help="print the fused kernel source generated for a scene")
     k.add_argument("scene")
     k.set_defaults(fn=_cmd_kernel)
@@ -228,6 +232,8 @@ def parser():
     rp.add_argument("--rungs", type=at_least(1), default=4, help="settings per integrator and step controller")
     rp.add_argument("--repeats", type=at_least(1), default=2, help="timed runs per setting; the fastest counts")
     rp.add_argument("--frames", type=at_least(1), help="frames to run (default the scene's)")
+    rp.add_argument("--cost", choices=["seconds", "evaluations"], default="seconds",
+                    help="accuracy: the cost axis, run time or force evaluations (machine-independent)")
     rp.set_defaults(fn=_cmd_report)
     b = sub.add_parser("bench", help="throughput of the benchmark workloads in particle-steps per second, "
                                      "beside a hand-written loop; --compare gates regressions")
@@ -295,6 +301,7 @@ def main(argv=None) -> int:
     from .comm import launched_ranks, world
     from .interrupts import install
     args = parser().parse_args(argv)
+    args.argv = ["fisxkit", *(sys.argv[1:] if argv is None else argv)]  # what run.json records
     install()
     ranks = world() if launched_ranks() > 1 and args.command in ("run", "bench") else None
     quiet = ranks is not None and ranks.rank > 0

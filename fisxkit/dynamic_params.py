@@ -40,12 +40,14 @@ def set_params(sim, dynamic, values: dict) -> None:
     for key, value in checked.items():
         if value == params[key]:
             continue
-        if key in fields or key in columns:
-            what = "particle field" if key in fields else f"column of the {spec.table} table"
-            c.add(path + (key,), where, key,
-                  f"{key!r} is a per-particle {what}: the dynamic's value is only the initial value of each "
-                  f"{'particle' if key in fields else 'row'}; change "
-                  + (f"state.{key}[rows] instead" if key in fields else f"state.tables[{spec.table!r}][{key!r}] instead"))
+        if key in fields:
+            c.add(path + (key,), where, key, f"{key!r} is a particle field: the dynamic's value is only each "
+                                             f"particle's initial value; change state.{key}[rows] instead")
+            continue
+        if key in columns:
+            c.add(path + (key,), where, key, f"{key!r} is a column of the {spec.table} table: the dynamic's value is "
+                                             f"only each row's initial value; change "
+                                             f"state.tables[{spec.table!r}][{key!r}] instead")
             continue
         trial = dict(params, **{key: value})
         if _constants(bound, trial) == bound.constants:

@@ -11,15 +11,19 @@ times finer than the finest rung. Errors, per run:
 * ``momentum``: |P_end - P_ref,end| / (sum m |v|)_end, the error in the final momentum (external
   forces such as gravity or impulses move P in both runs alike).
 
-Time is the minimum over ``repeats`` runs of the stepping alone (compilation happens in a
-warm-up run and is excluded). Outputs: ``accuracy.csv``, ``accuracy.png`` (log-log error
-against time) and ``accuracy.md`` (the fastest setting for each decade of error).
+Cost, on the plot's x axis and in the summary (``cost``): ``seconds``, the minimum over
+``repeats`` runs of the stepping alone (compilation happens in a warm-up run and is excluded),
+or ``evaluations``, the force passes the run made (machine-independent: what a step of each
+integrator costs, Forest-Ruth three passes, the others one). Both are in the CSV. Outputs:
+``accuracy.csv``, ``accuracy.png`` (log-log error against cost) and ``accuracy.md`` (the
+cheapest setting for each decade of error). A line on stderr reports each setting as it ends.
 """
 from __future__ import annotations
 
 import copy
 import csv
 import math
+import sys
 import time
 from pathlib import Path
 
@@ -33,6 +37,7 @@ from .simulation import Simulation
 SETTINGS = [("semi-implicit-euler", "fixed"), ("velocity-verlet", "fixed"),
             ("semi-implicit-euler", "cfl"), ("velocity-verlet", "cfl"), ("forest-ruth", "fixed")]
 MEASURES = ("position_end", "position_frames", "energy", "momentum")
+COSTS = {"seconds": "run time (s, compile excluded)", "evaluations": "force evaluations"}
 
 
 def _variant(config, method, step, value, frames):
@@ -64,7 +69,7 @@ def _trajectory(config):
     s = sim.state
     scale = float(np.sum(s.mass[~s.fixed, None] * np.abs(s.velocity[~s.fixed]))) or 1.0
     return {"frames": frames, "e0": e0, "energy": _energy(sim), "momentum": sim.momentum(), "scale": scale,
-            "seconds": seconds, "steps": sim.state.step}
+            "seconds": seconds, "steps": sim.state.step, "evaluations": sim.force_evaluations}
 
 
 def _analytic(config, frames):
@@ -88,8 +93,11 @@ def _rms(run, ref) -> float:
     return float(np.sqrt(np.mean(np.sum((pos[i] - ref_pos[j]) ** 2, axis=1)))) if len(common) else 0.0
 
 
-def accuracy(path, out, rungs=4, repeats=2, frames=None):
-    """Run the ladder and write the report into ``out``; returns the rows."""
+def accuracy(path, out, rungs=4, repeats=2, frames=None, cost="seconds", quiet=False):
+    """Run the ladder and write the report into ``out`` (unless ``quiet``, a line on stderr per
+    setting); ``cost``: ``seconds`` or ``evaluations``. Returns the rows."""
+    if cost not in COSTS:
+        raise ValueError(f"report accuracy: cost must be one of {', '.join(COSTS)}, got {cost!r}")
     config = load(path)
     frames = frames or config.time["frames"]
     dt0 = config.integrator["dt"]
@@ -102,6 +110,8 @@ def accuracy(path, out, rungs=4, repeats=2, frames=None):
     reference = f"the analytic solution {solution}" if solution else \
         f"velocity Verlet, fixed dt = {finest / 16:.3g} s"
     rows = []
+    total, t_start = len(SETTINGS) * rungs, time.perf_counter()
+    stream = None if quiet else sys.stderr
     for method, step in SETTINGS:
         for k in range(rungs):
             value = dt0 / 2 ** k if step == "fixed" else 0.4 / 2 ** k
@@ -112,41 +122,55 @@ def accuracy(path, out, rungs=4, repeats=2, frames=None):
             except SimulationFailure as exc:
                 rows.append({"integrator": method, "step": step, "setting": value, "status": "failed",
                              "message": str(exc).split(";")[0]})
+                _say(stream, rows, total, t_start)
                 continue
             best = min(runs, key=lambda r: r["seconds"])
             errors = [_rms(a, b) for a, b in zip(best["frames"], ref["frames"])]
             rows.append({"integrator": method, "step": step, "setting": value, "status": "ok",
-                         "seconds": best["seconds"], "steps": best["steps"],
+                         "seconds": best["seconds"], "steps": best["steps"], "evaluations": best["evaluations"],
                          "position_end": errors[-1], "position_frames": float(np.mean(errors)),
                          "energy": abs(best["energy"] - ref["energy"]) / (abs(ref["e0"]) or 1.0),
                          "momentum": float(np.linalg.norm(best["momentum"] - ref["momentum"])) / best["scale"]})
+            _say(stream, rows, total, t_start)
     _write_csv(out / "accuracy.csv", rows)
-    _plot(out / "accuracy.png", rows, config.scene["name"])
-    (out / "accuracy.md").write_text(_summary(rows, config, reference, frames))
+    _plot(out / "accuracy.png", rows, config.scene["name"], cost)
+    (out / "accuracy.md").write_text(_summary(rows, config, reference, frames, cost))
     return rows
 
 
+def _say(stream, rows, total, t_start):
+    """One progress line for the setting just finished."""
+    if stream is None:
+        return
+    r = rows[-1]
+    what = "dt" if r["step"] == "fixed" else "safety"
+    result = (f"error {r['position_end']:.3g} m in {r['seconds']:.3g} s, {r['evaluations']} force evaluations"
+              if r["status"] == "ok" else f"failed: {r['message']}")
+    print(f"accuracy [{len(rows)}/{total}] {r['integrator']}, {r['step']} {what} = {r['setting']:.3g}: {result} "
+          f"({time.perf_counter() - t_start:.0f} s so far)", file=stream, flush=True)
+
+
 def _write_csv(path, rows):
-    cols = ["integrator", "step", "setting", "status", "seconds", "steps", *MEASURES, "message"]
+    cols = ["integrator", "step", "setting", "status", "seconds", "evaluations", "steps", *MEASURES, "message"]
     with open(path, "w", newline="") as fh:
         w = csv.DictWriter(fh, cols, extrasaction="ignore")
         w.writeheader()
         w.writerows(rows)
 
 
-def _plot(path, rows, name):
+def _plot(path, rows, name, cost):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.5))
     for ax, measure in zip(axes, ("position_end", "energy")):
         for method, step in SETTINGS:
-            pts = [(r["seconds"], r[measure]) for r in rows if r["status"] == "ok" and r["integrator"] == method
+            pts = [(r[cost], r[measure]) for r in rows if r["status"] == "ok" and r["integrator"] == method
                    and r["step"] == step and r[measure] > 0]
             if pts:
                 x, y = zip(*sorted(pts))
                 ax.loglog(x, y, "o-", label=f"{method}, {step}")
-        ax.set_xlabel("run time (s, compile excluded)")
+        ax.set_xlabel(COSTS[cost])
         ax.set_ylabel({"position_end": "RMS position error at the end (m)", "energy": "relative energy error"}[measure])
         ax.grid(True, which="both", alpha=0.3)
     axes[0].legend(fontsize=8)
@@ -156,12 +180,12 @@ def _plot(path, rows, name):
     plt.close(fig)
 
 
-def _summary(rows, config, reference, frames):
+def _summary(rows, config, reference, frames, cost):
     ok = [r for r in rows if r["status"] == "ok" and r["position_end"] > 0]
     lines = [f"# Work-precision report: {config.scene['name']}", "",
              f"Reference: {reference}; {frames} frames of "
              f"{config.time['frame_time']:g} s. Error: RMS position error at the last frame.", "",
-             "| error at most | fastest setting | run time (s) | error |", "|---|---|---|---|"]
+             f"| error at most | cheapest setting | {COSTS[cost]} | error |", "|---|---|---|---|"]
     if ok:
         top = math.ceil(math.log10(max(r["position_end"] for r in ok)))
         low = math.floor(math.log10(min(r["position_end"] for r in ok)))
@@ -169,10 +193,10 @@ def _summary(rows, config, reference, frames):
             level = 10.0 ** e
             fit = [r for r in ok if r["position_end"] <= level]
             if fit:
-                best = min(fit, key=lambda r: r["seconds"])
+                best = min(fit, key=lambda r: r[cost])
                 what = (f"{best['integrator']}, {best['step']} "
                         f"{'dt' if best['step'] == 'fixed' else 'safety'} = {best['setting']:.3g}")
-                lines.append(f"| 1e{e} m | {what} | {best['seconds']:.3g} | {best['position_end']:.2g} |")
+                lines.append(f"| 1e{e} m | {what} | {best[cost]:.3g} | {best['position_end']:.2g} |")
     failed = [r for r in rows if r["status"] != "ok"]
     if failed:
         lines += ["", "Failed settings (reported, not crashed):", ""]

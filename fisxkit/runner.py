@@ -24,6 +24,7 @@ import math
 import platform
 import sys
 import time
+from datetime import datetime, timezone
 from importlib import metadata
 from pathlib import Path
 
@@ -41,6 +42,10 @@ def default_out(config) -> Path:
     return Path(config.output["dir"] or Path("out") / config.scene["name"])
 
 
+def _now() -> str:
+    return datetime.now(timezone.utc).isoformat(timespec="seconds")
+
+
 def _version(dist):
     try:
         return metadata.version(dist)
@@ -49,10 +54,12 @@ def _version(dist):
 
 
 class Runner:
-    def __init__(self, sim, out=None, progress=None):
+    def __init__(self, sim, out=None, progress=None, verbose=False):
         self.sim = sim
         self.out = Path(out) if out else default_out(sim.config)
         self.progress = progress
+        self.verbose = verbose  # say what the setup is doing (compiling kernels), on stderr
+        self.started = _now()
         self.frames_written = []
         self.rows = []
         self.start_frame = 0
@@ -121,9 +128,18 @@ class Runner:
         try:
             self._agree(self._claim, resume, overwrite)
             self._prepare(resume)
+            self._kernels()
         except BaseException:
             self.release()
             raise
+
+    def _kernels(self):
+        """Compile (or load) the kernels before the first step, saying so: a first run of a
+        composition spends most of its start there."""
+        say = (lambda text: print(text, file=sys.stderr, flush=True)) if self.verbose and self.lead else None
+        done = self.sim.prepare_kernels(say)
+        if say:
+            say(f"kernels ready in {done['seconds']:.1f} s ({done['compiled']} compiled)")
 
     def _agree(self, fn, *args):
         """Run ``fn`` on the lead process; an error there is raised on every process."""
@@ -222,6 +238,7 @@ class Runner:
                 self.whole = sim.gathered()
                 self._agree(self._outputs, t1 - t0, frames)
                 sim.timings.tick("output (frames, diagnostics, checkpoint)", t1)
+                sim.frame_callbacks()
                 if progress:
                     progress.update(sim, frames, time.perf_counter() - t_start, sim.state.step - steps0, self.whole.n)
         except SimulationFailure as exc:
@@ -276,6 +293,7 @@ class Runner:
             "particles": {"now": n, "next_id": int(sim.state.next_id), **sim.ctx.ledger},
             "integrator": sim.config.integrator["method"], "step_controller": sim.config.integrator["step"],
             "steps_limited_by": dict(sim.stepper.counts),
+            "command": sim.command, "started": self.started, "updated": _now(), "setup": sim.setup,
             "timings": {k: {"seconds": v, "ms_per_step": 1e3 * v / steps if steps else None}
                         for k, v in sim.timings.items()},
         }
@@ -304,6 +322,11 @@ class Runner:
             if s.fixed.any() and not s.fixed[mine].any():
                 lines.append("    " + _quadrants(p, s.position[s.fixed]))
         steps = s.step - self.start_step
+        setup = sim.setup
+        if "kernels_s" in setup:
+            how = f"{setup['compiled']} compiled" if setup["compiled"] else "from the cache"
+            lines.append(f"\nsetup: scene check {setup.get('check_s', 0.0):.2f} s, build {setup['build_s']:.2f} s, "
+                         f"kernels {setup['kernels_s']:.2f} s ({how})")
         if sim.timings and steps:
             lines.append(f"\nwhere the time went ({steps} steps this run):")
             lines.append(timing_table(sim.timings, steps, s.n))

@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import math
 import os
+import sys
 import time as _time
 from collections.abc import Mapping
 
@@ -189,6 +190,7 @@ class Simulation:
         self.force_evaluations = 0  # force passes so far (the accuracy report's cost axis)
         self.param_changes = {}  # dynamic -> {parameter: value} set during the run (saved in checkpoints)
         self.callbacks = []  # (function, every, "frame" | "step")
+        self.command = list(sys.argv)  # the command line run.json records (the CLI puts its own)
         self.setup = {"build_s": _time.perf_counter() - t0}  # seconds before the first step (run.json)
 
     # -- stepping -------------------------------------------------------------------

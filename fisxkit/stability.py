@@ -8,6 +8,7 @@ taken and the energy drift slope (relative energy change per second, a linear fi
 """
 from __future__ import annotations
 
+import sys
 import time
 import traceback
 
@@ -188,18 +189,24 @@ def run_case(text):
     return ("stable" if finite and bounded else "unbounded"), detail
 
 
-def suite(quick=False):
-    """Every case under every setting: a list of result rows."""
+def suite(quick=False, quiet=False):
+    """Every case under every setting: a list of result rows (unless ``quiet``, a line on stderr
+    as each ends)."""
     rows = []
     settings = SETTINGS[:3] if quick else SETTINGS
-    for name, build, sweep, what, tunnelled in CASES:
-        for method, step in settings:
-            for value in (sweep[::2] if quick and len(sweep) > 2 else sweep):
-                outcome, detail = run_case(build(method, step, value))
-                if tunnelled and outcome == "stable" and tunnelled(detail["final"], detail["nodes"]):
-                    outcome = "tunnelled"
-                rows.append({"case": name, "integrator": method, "step": step, "setting": value, "what": what,
-                             "outcome": outcome, **detail})
+    plan = [(case, method, step, value) for case in CASES for method, step in settings
+            for value in (case[2][::2] if quick and len(case[2]) > 2 else case[2])]
+    t0 = time.perf_counter()
+    for k, ((name, build, sweep, what, tunnelled), method, step, value) in enumerate(plan, 1):
+        outcome, detail = run_case(build(method, step, value))
+        if tunnelled and outcome == "stable" and tunnelled(detail["final"], detail["nodes"]):
+            outcome = "tunnelled"
+        rows.append({"case": name, "integrator": method, "step": step, "setting": value, "what": what,
+                     "outcome": outcome, **detail})
+        if not quiet:
+            setting = "" if value is None else f" {what} = {value:g}"
+            print(f"stability [{k}/{len(plan)}] {name}, {method}, {step}{setting}: {outcome} "
+                  f"({time.perf_counter() - t0:.0f} s so far)", file=sys.stderr, flush=True)
     return rows
 
 

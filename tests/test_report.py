@@ -31,7 +31,25 @@ def test_accuracy_report_on_the_oscillator(tmp_path):
     assert all(r["momentum"] < 1e-12 for r in rows)  # no external force: momentum is kept, as in the solution
     table = list(csv.DictReader(open(tmp_path / "accuracy.csv")))
     assert len(table) == 15 and table[0]["integrator"] == "semi-implicit-euler"
-    assert "| error at most | fastest setting |" in (tmp_path / "accuracy.md").read_text()
+    assert "| error at most | cheapest setting | run time (s, compile excluded) |" in (tmp_path / "accuracy.md").read_text()
+    # force evaluations: one a step, Forest-Ruth three; velocity Verlet one more per frame (its frames
+    # end synchronized): the oscillator at its own dt = 2 ms
+    steps = {r["integrator"]: r["steps"] for r in rows if r["setting"] == 0.002}
+    evals = {r["integrator"]: r["evaluations"] for r in rows if r["setting"] == 0.002 and r["step"] == "fixed"}
+    assert evals == {"semi-implicit-euler": steps["semi-implicit-euler"],
+                     "velocity-verlet": steps["velocity-verlet"] + 3, "forest-ruth": 3 * steps["forest-ruth"] + 3}
+
+
+def test_accuracy_cost_axis_and_progress_lines(tmp_path, capsys):
+    rows = accuracy(ROOT / "scenes" / "oscillator.yaml", tmp_path, rungs=2, repeats=1, frames=2, cost="evaluations")
+    md = (tmp_path / "accuracy.md").read_text()
+    assert "| error at most | cheapest setting | force evaluations | error |" in md
+    lines = capsys.readouterr().err.splitlines()
+    assert len(lines) == len(rows) == 10
+    assert lines[0].startswith("accuracy [1/10] semi-implicit-euler, fixed dt = ")
+    assert f"{rows[0]['evaluations']} force evaluations" in lines[0]
+    with pytest.raises(ValueError, match="cost must be one of seconds, evaluations, got 'steps'"):
+        accuracy(ROOT / "scenes" / "oscillator.yaml", tmp_path, cost="steps")
 
 
 def pair(extra="", damping=0.0, velocities="[[0, 0, 1.0], [0.5, 0, 1.0]]"):

@@ -38,3 +38,13 @@ def test_a_planted_instability_is_reported_with_the_right_particle_ids():
     outcome, detail = stability.run_case(text)
     assert outcome == "failed cleanly"
     assert "particle ids 2, 3;" in detail["message"] or "particle ids 3, 2;" in detail["message"]
+
+
+def test_the_suite_reports_each_case_as_it_ends(monkeypatch, capsys):
+    from fisxkit import stability
+    monkeypatch.setattr(stability, "CASES", stability.CASES[:1])  # the stiff binder, 3 settings when quick
+    rows = stability.suite(quick=True)
+    lines = capsys.readouterr().err.splitlines()
+    assert len(lines) == len(rows) == 9
+    assert lines[0].startswith("stability [1/9] stiff binder, semi-implicit-euler, fixed k dt^2 / mu = 0.5: stable (")
+    assert [line.split(": ")[1].split(" (")[0] for line in lines] == [r["outcome"] for r in rows]

@@ -154,11 +154,38 @@ def load(path, registry=None) -> SceneConfig:
     return validate(text, str(path), registry)
 
 
-def validate(text: str, file: str = "<scene>", registry=None) -> SceneConfig:
+def validate_mapping(data, registry=None, file: str = "<mapping>") -> SceneConfig:
+    """:func:`validate` a scene given as a mapping of its sections (as the YAML file would read;
+    numpy arrays and scalars are taken as lists and numbers); messages carry no line numbers."""
+    import yaml
+
+    def plain(v):
+        if hasattr(v, "tolist"):
+            return v.tolist()
+        if isinstance(v, dict):
+            return {k: plain(x) for k, x in v.items()}
+        if isinstance(v, (list, tuple)):
+            return [plain(x) for x in v]
+        return v
+
+    try:
+        text = yaml.safe_dump(plain(dict(data)), sort_keys=False)
+    except yaml.YAMLError as exc:
+        from ..errors import Problem
+        raise SceneError([Problem(file, 0, 0, "", "", f"the mapping holds a value a scene cannot: {exc}")]) from None
+    return validate(text, file, registry, lines=False)
+
+
+def validate(text: str, file: str = "<scene>", registry=None, lines=True) -> SceneConfig:
+    """Check a scene's YAML ``text`` (``file`` names it in messages, with line numbers unless
+    ``lines`` is false); returns the validated :class:`SceneConfig` or raises
+    :class:`~fisxkit.errors.SceneError` with every problem."""
     from ..registry import registry as default_registry
 
     reg = registry or default_registry()
     marked = load_marked(text, file)
+    if not lines:
+        marked.marks = {(): (0, 0)}
     c = Checker(marked)
     data = marked.data
     if not isinstance(data, dict):
