@@ -4,10 +4,11 @@
 :class:`~fisxkit.simulation.Simulation` to run, step, change and inspect from Python
 (docs/api.md). Importing this package is cheap: numba kernels load on first use.
 """
+from .errors import SceneError, SimulationFailure
 from .hookspec import hookimpl
 
 __version__ = "0.1.0"
-__all__ = ["hookimpl", "load_scene", "load_state", "__version__"]
+__all__ = ["SceneError", "SimulationFailure", "hookimpl", "load_scene", "load_state", "__version__"]
 
 
 def load_scene(source, registry=None):

@@ -185,3 +185,33 @@ def test_progress_reports_the_recent_rate():
     assert p.rate(12.0, 1200) == 1200 / 12.0
     assert p.rate(13.0, 1300) == (1300 - 100) / (13.0 - 1.0)  # frames older than 10 s drop out
     assert p.rate(40.0, 1400) == (1400 - 1300) / (40.0 - 13.0)  # at least the last frame
+
+
+FLUID = """\
+scene: {{name: slab, seed: 3}}
+time: {{frames: 2, frame_time: 0.01}}
+integrator: {{dt: 1.0e-3}}
+materials: {{water: {{radius: 0.05, density: 1000}}}}
+nodes: [{{name: slab, kind: block, material: water, size: [0.8, 0.4, 0.4], jitter: 0.002}}]
+dynamics:
+  repulsion: {{stiffness: 2.0e3}}
+  attraction: {{range: {range}, stiffness: 8.0, rest_density: 4.2}}
+"""
+
+
+def test_a_longer_reach_set_during_a_run_is_taken_by_the_neighbour_lists():
+    sim = fisxkit.load_scene(FLUID.format(range=0.12))
+    sim.run(1)  # lists built for the short reach
+    sim.set_params("attraction", range=0.3)
+    sim.forces()
+    fresh = fisxkit.load_scene(FLUID.format(range=0.3))
+    for name, values in sim.state.arrays.items():
+        fresh.state.arrays[name][...] = values
+    fresh.forces()
+    assert np.abs(sim.state.force).max() > 0
+    assert np.allclose(sim.state.force, fresh.state.force, rtol=1e-12, atol=1e-12 * np.abs(fresh.state.force).max())
+    short = fisxkit.load_scene(FLUID.format(range=0.12))
+    for name, values in sim.state.arrays.items():
+        short.state.arrays[name][...] = values
+    short.forces()
+    assert not np.allclose(short.state.force, fresh.state.force)  # the reach matters here

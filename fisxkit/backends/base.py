@@ -18,6 +18,10 @@ section, validated) and must provide:
   limits (the state itself; under MPI its rows and ghosts);
 * ``alone(model, state)``: a backend of the same kind, in this process, for a model with fewer
   dynamics (failure diagnosis evaluates each dynamic alone);
+* ``update_params()``: re-read the dynamics' constants (``Simulation.set_params`` changed
+  them; the next force pass uses them);
+* ``kernels``: the generated kernel module (its numba functions are what
+  ``Simulation.prepare_kernels`` counts as compiled or cached);
 * ``kernel_source()`` and ``kernel_path``: the generated kernel module and the cached file
   numba keys its machine code on (``fisxkit kernel``);
 * ``threads`` (numba threads it runs on), ``timings`` (a :class:`~fisxkit.timing.Timings`:
@@ -54,6 +58,9 @@ class Backend:
 
     def step_view(self, state):
         return state, state.local_tables()
+
+    def update_params(self):
+        raise NotImplementedError
 
     def kernel_source(self) -> str:
         raise NotImplementedError
