@@ -29,3 +29,13 @@ def test_the_docs_build_strict_with_the_api_reference(tmp_path):
     page = (tmp_path / "site" / "api" / "index.html").read_text()
     for name in ("set_params", "add_callback", "prepare_kernels", "load_scene"):
         assert f'id="fisxkit.simulation.Simulation.{name}"' in page or f'id="fisxkit.{name}"' in page, name
+
+
+def test_no_file_of_the_project_points_outside_the_repository():
+    """A user has the repository and nothing else: no document or code cites a file beside it."""
+    tracked = subprocess.run(["git", "ls-files"], cwd=ROOT, capture_output=True, text=True, check=True).stdout.split()
+    pattern = re.compile(r"\.\./shared|(?<![\w.])shared/(seed|bench|PHYSICS|ARCHITECTURE|ENVIRONMENT|SCOPES)|/work/")
+    hits = [f"{name}:{n}" for name in tracked if name.endswith((".py", ".md", ".yaml", ".yml", ".toml", ".txt"))
+            and name != "tests/test_docs_examples.py"
+            for n, line in enumerate((ROOT / name).read_text(errors="replace").splitlines(), 1) if pattern.search(line)]
+    assert hits == []
