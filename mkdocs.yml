@@ -6,6 +6,7 @@ strict: true
 nav:
   - Scene format: scene-format.md
   - Python API: api.md
+  - Gallery: gallery.md
   - Writing a plugin: plugins.md
   - Physics: physics.md
   - Architecture: architecture.md
