@@ -38,6 +38,16 @@ def _cmd_validate(args):
     return 0
 
 
+def _cmd_scenes(args):
+    from .bundled import description, folder, scenes
+    found = scenes()
+    width = max(map(len, found), default=0)
+    print(f"{len(found)} bundled scenes in {folder()} (fisxkit run NAME):")
+    for name, path in found.items():
+        print(f"  {name:<{width}}  {description(path)}")
+    return 0
+
+
 def _cmd_plugins(args):
     from .registry import registry
     from .spec import REQUIRED
@@ -214,6 +224,8 @@ def parser():
     v = sub.add_parser("validate", help="check a scene and report every problem; runs nothing")
     v.add_argument("scene")
     v.set_defaults(fn=_cmd_validate)
+    sc_ = sub.add_parser("scenes", help="list the bundled scenes (fisxkit run NAME runs one from any folder)")
+    sc_.set_defaults(fn=_cmd_scenes)
     pl = sub.add_parser("plugins", help="list every installed plugin with its parameters")
     pl.set_defaults(fn=_cmd_plugins)
     sc = sub.add_parser("schema", help="print a JSON Schema of scene files for editors, from the installed plugins")

@@ -7,6 +7,7 @@ was expected, and "did you mean" for misspelt names).
 from __future__ import annotations
 
 import hashlib
+import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -143,9 +144,16 @@ class SceneConfig:
 
 
 def load(path, registry=None) -> SceneConfig:
-    """Read (a regular UTF-8 file of bounded size) and :func:`validate` the scene at ``path``."""
+    """Read (a regular UTF-8 file of bounded size) and :func:`validate` the scene at ``path``,
+    or the bundled scene of that name (``flood``: fisxkit/bundled.py)."""
+    from ..bundled import resolve, scenes
     from ..errors import Problem
     from ..files import SCENE_BYTES, InputError, decode_utf8, read_bytes
+    path = resolve(path)
+    if not os.path.exists(path) and os.fspath(path) == Path(path).name and not str(path).endswith((".yaml", ".yml")):
+        names = list(scenes())
+        raise SceneError([Problem(str(path), 0, 0, "", "", "no such scene file, and no bundled scene of that name; "
+                                  f"bundled: {', '.join(names)}" + did_you_mean(path, names))])
     try:
         text = decode_utf8(read_bytes(path, "scene file", SCENE_BYTES))
     except InputError as exc:
