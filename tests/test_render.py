@@ -38,7 +38,8 @@ def no_gl(tmp_path, monkeypatch):
     gl._cached = None
 
 
-def frame_file(path, points, radius=0.2, temperature=None, fixed=None, faces=None, velocity=None, t=0.0):
+def frame_file(path, points, radius=0.2, temperature=None, fixed=None, faces=None, velocity=None, t=0.0,
+               cylinders=None):
     """Write a fisxkit .vtp frame of particles at ``points``."""
     points = np.asarray(points, float)
     s = State(len(points), (FieldSpec("temperature", unit="K"),) if temperature is not None else ())
@@ -53,7 +54,7 @@ def frame_file(path, points, radius=0.2, temperature=None, fixed=None, faces=Non
         s.arrays["fixed"][:] = fixed
     s.time = t
     path.parent.mkdir(parents=True, exist_ok=True)
-    write_vtp(path, s, faces=faces)
+    write_vtp(path, s, faces=faces, cylinders=cylinders)
     return path
 
 
@@ -224,16 +225,50 @@ def test_render_section_errors_name_file_line_and_key(tmp_path, capsys):
 
 def test_shadows_sit_at_the_closest_point_of_the_nearest_face(tmp_path):
     from fisxkit.render.frame import read
-    from fisxkit.render.shadows import DRAWN, face_shadows
+    from fisxkit.render.shadows import DRAWN, shadows
 
     # a fixed triangle in z = 0 (radius 0.1 at its corners); free particles above it, beside it, far off
     tri = [[0, 0, 0], [2, 0, 0], [0, 2, 0]]
     free = [[0.5, 0.5, 0.15], [2.1, -0.05, 0.05], [0.5, 0.5, 1.0]]
     path = frame_file(tmp_path / "frame_00000.vtp", tri + free, radius=0.1, fixed=[1, 1, 1, 0, 0, 0],
                       faces=[[0, 1, 2]])
-    where, r = face_shadows(read(path))
+    where, r = shadows(read(path))
     np.testing.assert_allclose(where, [[0.5, 0.5, 0.0], [2.0, 0.0, 0.0]], atol=1e-12)  # interior; corner
     np.testing.assert_allclose(r, [0.1 * DRAWN] * 2)
+
+
+def test_cylinder_shadows_sit_on_the_segment_with_its_interpolated_radius(tmp_path):
+    from fisxkit.render.frame import read
+    from fisxkit.render.shadows import DRAWN, shadows
+
+    # a fixed rod from (0,0,0) (radius 0.1) to (2,0,0) (radius 0.3); a free particle (radius 0.1)
+    # over its middle, one past its end, one out of reach; a face far below the rod nearer to none
+    ends = [[0, 0, 0], [2, 0, 0]]
+    free = [[1.0, 0.0, 0.25], [2.35, 0.0, 0.0], [1.0, 0.0, 0.6]]
+    radius = np.array([0.1, 0.3, 0.1, 0.1, 0.1])
+    path = frame_file(tmp_path / "frame_00000.vtp", ends + free, radius=radius, fixed=[1, 1, 0, 0, 0],
+                      cylinders=[[0, 1]])
+    where, r = shadows(read(path))
+    np.testing.assert_allclose(where, [[1.0, 0.0, 0.0], [2.0, 0.0, 0.0]], atol=1e-12)  # middle; the end
+    np.testing.assert_allclose(r, [0.2 * DRAWN, 0.3 * DRAWN])  # the radius interpolated along the rod
+
+
+def test_fixed_particles_take_the_colour_of_their_own_field(has_gl, tmp_path):
+    import imageio.v2 as imageio
+    from fisxkit.render import render_outdir
+
+    out = run_dir(tmp_path, dict(TWO, fixed=[1, 0]))  # the hot one is fixed: a heated wall
+
+    def draw(field):
+        job = render_outdir(out, {"field": field, "range": [300.0, 400.0], "size": [240, 160],
+                                  "background": (0.0, 0.0, 0.0), "camera": CAMERA, "fixed_opacity": 1.0})
+        x, y = job.renderer.project([[-1.0, 0.0, 0.3]]).round().astype(int)[0]
+        return imageio.imread(out / "render" / "frame_00000.png")[y, x].astype(int), job.renderer
+
+    hot, r = draw("temperature")
+    assert np.abs(hot - r.colour(400.0)).max() <= 6  # its temperature's colour, not grey
+    grey, r = draw("speed")  # a fixed particle has no speed of its own: grey
+    assert abs(grey[0] - grey[2]) <= 12 and np.abs(grey - r.colour(0.0)).max() > 40
 
 
 def test_during_a_run_the_range_widens_to_later_frames(has_gl, tmp_path):

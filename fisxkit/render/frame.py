@@ -10,6 +10,7 @@ import numpy as np
 
 DERIVED = {"speed": ("velocity", "m/s")}  # name: (the vector it is the magnitude of, unit)
 CATEGORICAL = ("material", "node")
+MOTION = ("speed", "velocity")  # fields fixed particles do not have (they never move): drawn grey
 
 
 @dataclass

@@ -1,10 +1,12 @@
 """Actors for one frame and an off-screen window to draw them in.
 
 Free particles are spheres of their radius coloured by the chosen field (or the fluid is one
-extracted surface); fixed particles are grey spheres; faces are shaded triangles with
+extracted surface); fixed particles are coloured by it too when it is theirs (temperature,
+material: a heated wall shows its heating), grey for a field of motion, which they do not
+have (speed, velocity); faces are shaded triangles with
 normals, cylinders tubes of their particles' radius, binders (optionally) thin lines;
 particles that are vertices of faces or cylinders are drawn as that geometry, not as spheres.
-Shadow particles are optional (see :mod:`fisxkit.render.shadows`).
+Shadow particles on faces and cylinders are optional (see :mod:`fisxkit.render.shadows`).
 """
 from __future__ import annotations
 
@@ -12,7 +14,7 @@ import numpy as np
 
 from . import camera as cam
 from .colors import FIXED, FREE_GEOMETRY, SHADOW, WATER, categorical_table, lookup_table
-from .frame import CATEGORICAL, unit
+from .frame import CATEGORICAL, MOTION, unit
 from .probe import prefer_egl, require
 
 
@@ -193,7 +195,8 @@ class FrameRenderer:
             out.append(self._spheres(frame.points[free], radius[free], values[free]))
         still = fixed & ~geometry
         if still.any():
-            out.append(self._spheres(frame.points[still], radius[still], color=FIXED, opacity=o["fixed_opacity"]))
+            out.append(self._spheres(frame.points[still], radius[still], None if self.field in MOTION else values[still],
+                                     color=FIXED, opacity=o["fixed_opacity"]))
         if len(frame.faces):
             poly = _points(frame.points)
             poly.SetPolys(_cells(frame.faces))
@@ -229,9 +232,9 @@ class FrameRenderer:
             a.GetProperty().SetLineWidth(1.0)
             a.GetProperty().LightingOff()
             out.append(a)
-        if o["shadows"] and len(frame.faces):
-            from .shadows import face_shadows
-            where, r = face_shadows(frame)
+        if o["shadows"] and (len(frame.faces) or len(frame.cylinders)):
+            from .shadows import shadows
+            where, r = shadows(frame)
             if len(where):
                 out.append(self._spheres(where, r, color=SHADOW))
         return out

@@ -1,11 +1,12 @@
-"""Shadow particles for pictures: where fluid particles touch faces.
+"""Shadow particles for pictures: where free particles touch faces and cylinders.
 
 The .vtp frames hold no shadow particles (the kernels make them on the fly each step), so
-they are recomputed here in NumPy, after the face dynamic's rule: a free particle within
-contact of a face (distance from its centre to the closest point of the triangle less than
-its radius plus the face's radius there, barycentrically interpolated) has a shadow at that
-closest point. Each particle shows one shadow, on its nearest face (the kernel counts a contact
-shared by faces of one mesh once; particles touching two separate meshes show only one here).
+they are recomputed here in NumPy, after the face and cylinder dynamics' rule: a free particle
+within contact of a face or cylinder (distance from its centre to the closest point of the
+triangle or segment less than its radius plus the geometry's radius there, interpolated from
+the vertices) has a shadow at that closest point. Each particle shows one shadow, on its
+nearest face or cylinder (the kernel counts a contact shared by pieces of one mesh once;
+particles touching two separate meshes show only one here).
 """
 from __future__ import annotations
 
@@ -71,22 +72,41 @@ def _candidates(p, lo, hi):
     return i[inside], j[inside]
 
 
-def face_shadows(frame):
-    """Shadow positions (k, 3) and radii (k,) (already scaled by :data:`DRAWN`) of ``frame``."""
-    faces = frame.faces
+def closest_on_segments(p, a, b):
+    """Closest points of segments ab to points ``p`` (all (k, 3)), and their weights (k, 2)."""
+    e = b - a
+    ee = (e * e).sum(1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = np.clip(np.nan_to_num(((p - a) * e).sum(1) / ee), 0.0, 1.0)  # a zero-length segment: its end a
+    w = np.stack([1 - t, t], 1)
+    return a + t[:, None] * e, w
+
+
+def _contacts(frame, who, cells, closest):
+    """(particle, contact point, contact radius, distance) of every touching (particle, cell)
+    pair of ``frame``'s ``cells`` (faces or cylinders), for the particles ``who``."""
     radius = frame.arrays["radius"]
-    who = np.flatnonzero(~frame.fixed & ~frame.geometry_vertices())
-    if not len(who) or not len(faces):
-        return np.zeros((0, 3)), np.zeros(0)
     p, rp = frame.points[who], radius[who]
-    tri = frame.points[faces]  # (m, 3, 3)
-    reach = rp.max() + radius[faces].max()
-    i, j = _candidates(p, tri.min(1) - reach, tri.max(1) + reach)
-    q, w = closest_on_triangles(p[i], tri[j, 0], tri[j, 1], tri[j, 2])
-    rq = (w * radius[faces[j]]).sum(1)
+    corners = frame.points[cells]  # (m, k, 3)
+    reach = rp.max() + radius[cells].max()
+    i, j = _candidates(p, corners.min(1) - reach, corners.max(1) + reach)
+    q, w = closest(p[i], *(corners[j, c] for c in range(cells.shape[1])))
+    rq = (w * radius[cells[j]]).sum(1)
     d = np.linalg.norm(p[i] - q, axis=1)
     k = np.flatnonzero(d < rp[i] + rq)
-    order = k[np.lexsort((d[k], i[k]))]  # by particle, nearest first
+    return i[k], q[k], rq[k], d[k]
+
+
+def shadows(frame):
+    """Shadow positions (k, 3) and radii (k,) (already scaled by :data:`DRAWN`) of ``frame``:
+    one for each free particle touching a face or a cylinder, on the nearest."""
+    who = np.flatnonzero(~frame.fixed & ~frame.geometry_vertices())
+    found = [_contacts(frame, who, cells, closest) for cells, closest in
+             ((frame.faces, closest_on_triangles), (frame.cylinders, closest_on_segments)) if len(cells) and len(who)]
+    if not found:
+        return np.zeros((0, 3)), np.zeros(0)
+    i, q, rq, d = (np.concatenate(parts) for parts in zip(*found))
+    order = np.lexsort((d, i))  # by particle, nearest first
     _, first = np.unique(i[order], return_index=True)
-    sel = order[first]  # each touching particle's nearest face
+    sel = order[first]
     return q[sel], rq[sel] * DRAWN
