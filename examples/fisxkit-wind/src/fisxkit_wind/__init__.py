@@ -1,0 +1,1 @@
+"""fisxkit-wind: example fisxkit plugins (wind-drag, lennard-jones, gust); see README.md."""
