@@ -96,6 +96,12 @@ def _cmd_kernel(args):
 
 
 def _cmd_report(args):
+    if args.kind == "validation":
+        from .validation import run
+        out = args.out or "out/validation"
+        results = run([args.scene] if args.scene else [], out, quick=args.quick)
+        print(open(f"{out}/validation.md").read())
+        return 0 if all(r.passed for r in results) else 1
     if args.kind == "stability":
         from .stability import markdown, suite
         rows = suite(quick=args.quick)
@@ -236,11 +242,12 @@ def parser():
     k.set_defaults(fn=_cmd_kernel)
     rp = sub.add_parser("report", help="accuracy: error against run time over a ladder of settings; "
                                        "stability: the torture suite")
-    rp.add_argument("kind", choices=["accuracy", "stability"])
-    rp.add_argument("scene", nargs="?", help="accuracy: the scene")
-    rp.add_argument("--quick", action="store_true", help="stability: the quick subset")
+    rp.add_argument("kind", choices=["accuracy", "stability", "validation"])
+    rp.add_argument("scene", nargs="?", help="accuracy: the scene; validation: one case (default: all)")
+    rp.add_argument("--quick", action="store_true", help="stability: the quick subset; validation: the short runs")
     rp.add_argument("--out", help="accuracy: report folder (default out/<scene>-accuracy); "
-                                  "stability: the Markdown file (default out/stability.md)")
+                                  "stability: the Markdown file (default out/stability.md); "
+                                  "validation: report folder (default out/validation)")
     rp.add_argument("--rungs", type=at_least(1), default=4, help="settings per integrator and step controller")
     rp.add_argument("--repeats", type=at_least(1), default=2, help="timed runs per setting; the fastest counts")
     rp.add_argument("--frames", type=at_least(1), help="frames to run (default the scene's)")
