@@ -84,8 +84,8 @@ class Plan:
         for t in terms:
             for o in t.outputs:
                 if seen.setdefault(o.name, o) != o:
-                    raise PluginError(f"dynamic {t.bound.spec.name!r} declares output {o.name!r} as {o}, but "
-                                      f"another dynamic of the phase declares it as {seen[o.name]}")
+                    raise PluginError(f"{who(t.bound.spec)} declares output {o.name!r} as {o}, but another "
+                                      f"dynamic of its loop declares it as {seen[o.name]}")
         return list(seen.values())
 
     def half(self, phase) -> bool:
@@ -165,7 +165,8 @@ def kernel_args(spec, module, name, because=""):
 
 def plan(model, state) -> Plan:
     """The scene's loops, with every plugin's contract checked (each function present, each
-    argument a name fisxkit passes, each constant a number); nothing is compiled."""
+    argument a name fisxkit passes, each constant a number, each output declared alike by the
+    dynamics of one loop); nothing is compiled."""
     fields = {name: arr.shape[1:] for name, arr in state.arrays.items()}
     shadowed = any(d.spec.form == "shadow" for d in model.dynamics)
     pair_fields = dict(fields, geom_node=()) if shadowed else fields  # backend-provided with shadows
@@ -204,8 +205,11 @@ def plan(model, state) -> Plan:
         if not all(o.reaction in ("opposite", "equal") for t in phases[phase] for o in t.outputs):
             raise PluginError(f"{names}: every dynamic of phase {phase} must have a reaction rule to feed "
                               f"shadow contacts back to the vertices")
-    return Plan(dict(sorted(phases.items())), shadows, bonds, bodies, advances, pair_fields, params,
-                list(model.dynamics))
+    planned = Plan(dict(sorted(phases.items())), shadows, bonds, bodies, advances, pair_fields, params,
+                   list(model.dynamics))
+    for terms in [*planned.phases.values(), bodies]:
+        planned.outputs(terms)  # the dynamics of one loop declare each output alike
+    return planned
 
 
 def _bond_source(w, plan, t, tables):

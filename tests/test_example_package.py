@@ -1,6 +1,7 @@
 """The example third-party package examples/fisxkit-wind, installed (the README's test command
 installs it): discovered through its entry points, its scene validated, fused and run."""
 import math
+import re
 import subprocess
 import sys
 from importlib import metadata
@@ -12,7 +13,8 @@ import pytest
 import fisxkit
 
 REPO = Path(__file__).resolve().parents[1]
-BREEZE = REPO / "examples" / "fisxkit-wind" / "scenes" / "breeze.yaml"
+PACKAGE = REPO / "examples" / "fisxkit-wind"
+BREEZE = PACKAGE / "scenes" / "breeze.yaml"
 
 
 def fisxkit_cli(*args):
@@ -75,3 +77,15 @@ def test_the_breeze_fuses_runs_and_the_gust_changes_the_drift_as_the_drag_law_pr
     assert before[2] == pytest.approx(0.0, abs=1e-12) and after[2] > 0.5  # the gust blows upwards too
     gained = (np.array(gust["gust"]) - before) * (1 - math.exp(-k * (gust["end"] - gust["start"])))
     assert after - before == pytest.approx(gained, rel=3e-3)  # the exponential at the rate c/m, to first order in dt
+
+
+def test_the_walk_through_in_plugins_md_shows_the_files_as_they_are():
+    text = (REPO / "docs" / "plugins.md").read_text()
+    quoted = dict(re.findall(r"^`([\w/.]+)`:\n\n```\w+\n(.*?)```$", text, flags=re.S | re.M))
+    assert sorted(quoted) == ["pyproject.toml", "scenes/breeze.yaml", "src/fisxkit_wind/kernels/gust.py",
+                              "src/fisxkit_wind/kernels/lennard_jones.py", "src/fisxkit_wind/kernels/wind_drag.py",
+                              "src/fisxkit_wind/plugin.py"]
+    for path, body in quoted.items():
+        assert body == (PACKAGE / path).read_text(), path
+    test = re.search(r"From `examples/fisxkit-wind/(tests/\w+\.py)`:\n\n```python\n(.*?)```", text, flags=re.S)
+    assert test.group(2) in (PACKAGE / test.group(1)).read_text()

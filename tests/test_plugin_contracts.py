@@ -13,7 +13,7 @@ from fisxkit.contracts import check
 from fisxkit.errors import PluginError
 from fisxkit.registry import Registry, registry
 from fisxkit.scene.schema import validate
-from fisxkit.spec import ControllerSpec, DynamicSpec, FieldSpec, Param
+from fisxkit.spec import ControllerSpec, DynamicSpec, FieldSpec, Output, Param
 
 DIST = "fisxkit-contract-test"
 ENTRY = '''
@@ -218,6 +218,19 @@ def test_an_advanced_field_needs_an_advance_function(plugins):
                   """)
     assert refused(reg, "ager: {}") == ("plugin 'ager' of distribution 'contract-tests': kernel module contract_ager "
                                         "defines no advance() function, which it needs to advance age")
+
+
+def test_the_dynamics_of_one_loop_declare_an_output_alike(plugins):
+    reg = plugins(DynamicSpec(name="odd-push", form="body", kernel="contract_odd_push",
+                              outputs=(Output("force", (3,), None),)),
+                  contract_odd_push="""
+                      def body(mass):
+                          return 0.0, 0.0, mass
+                  """)
+    assert refused(reg, "{gravity: {}, odd-push: {}}") == (
+        "plugin 'odd-push' of distribution 'contract-tests' declares output 'force' as Output(name='force', "
+        "shape=(3,), reaction=None), but another dynamic of its loop declares it as Output(name='force', "
+        "shape=(3,), reaction='opposite')")
 
 
 CONTROLLERS = "controllers:\n  - {type: nudge}\n"

@@ -31,9 +31,10 @@ CLOUD = """
       small: {radius: 0.05, mass: 0.5}
       large: {radius: 0.07, mass: 1.5}
     nodes:
-      - {name: a, kind: block, material: small, size: [0.3, 0.3, 0.15], spacing: 0.09, jitter: 0.03, velocity_sigma: 0.5}
-      - {name: b, kind: block, material: large, size: [0.3, 0.3, 0.15], spacing: 0.09, jitter: 0.03, velocity_sigma: 0.5,
-         transform: {translate: [0, 0, 0.13]}}
+      - {name: a, kind: block, material: small, size: [0.3, 0.3, 0.15], spacing: 0.09, jitter: 0.03,
+         velocity_sigma: 0.5}
+      - {name: b, kind: block, material: large, size: [0.3, 0.3, 0.15], spacing: 0.09, jitter: 0.03,
+         velocity_sigma: 0.5, transform: {translate: [0, 0, 0.13]}}
     dynamics:
       %s
 """
@@ -85,7 +86,8 @@ def test_fused_pair_forces_equal_the_naive_sum(pull):
 
 
 def test_a_law_that_differs_from_the_reference_is_caught(pull):
-    sim = run_scene(CLOUD % "pull: {}", frames=0, registry=pull("helper_pull_wrong", PULL.replace("1.0 - d", "1.1 - d")))
+    wrong = PULL.replace("1.0 - d", "1.1 - d")
+    sim = run_scene(CLOUD % "pull: {}", frames=0, registry=pull("helper_pull_wrong", wrong))
     with pytest.raises(AssertionError, match=r"pull: the fused force differs from the naive sum by 0\.\d+ of the "
                                              r"largest force \(allowed 1e-12\); worst particle id \d+"):
         assert_pair_forces(sim, "pull", law=pull_law)
