@@ -11,7 +11,7 @@ import math
 
 import numpy as np
 
-from .errors import ParamError, Problem, SceneError
+from .errors import ParamError, PluginError, Problem, SceneError
 from .registry import load
 from .state import BoundDynamic, Model, State
 
@@ -39,7 +39,11 @@ def bind_dynamics(config, registry) -> list:
     for name, params in config.dynamics.items():
         spec = registry.get("dynamic", name)
         module = load(spec.kernel, spec)
-        constants = module.constants(params) if hasattr(module, "constants") else dict(params)
+        try:
+            constants = module.constants(params) if hasattr(module, "constants") else dict(params)
+        except Exception as exc:  # the plugin's own code: named, with its error, not a traceback
+            from .fusion import who
+            raise PluginError(f"{who(spec)}: its constants(params) raised {type(exc).__name__}: {exc}") from None
         bound.append(BoundDynamic(spec, params, module, constants))
     return bound
 

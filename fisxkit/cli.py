@@ -1,4 +1,5 @@
-"""Command line: ``fisxkit run | validate | plugins | kernel | bench | render | export``.
+"""Command line: ``fisxkit run | validate | scenes | plugins | schema | kernel | report | bench | render |
+export``.
 
 ``fisxkit state info | fuse | optimise | set``: the simplex toolkit on saved states
 (``fisxkit/toolkit.py``).

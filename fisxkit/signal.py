@@ -111,7 +111,7 @@ def parse(value) -> Signal:
             raise ValueError("keyframes: at most two keyframes may share a time (a step)")
         return Signal("keyframes", (times, tuple(float(f[1]) for f in frames)))
     name = value.get("function")
-    if name not in FUNCTIONS:
+    if not isinstance(name, str) or name not in FUNCTIONS:  # a list or mapping is no function's name
         raise ValueError(f"expected {FORMS}; got {excerpt(value)}")
     keys = FUNCTIONS[name]
     given = set(value) - {"function"}

@@ -171,9 +171,12 @@ class Simulation:
         self.ctx = Context(self)
         self.controllers = {p: [] for p in POINTS}
         self.controller_list = []
+        from .contracts import check_controller
         for name, params in config.controllers:
             spec = self.registry.get("controller", name)
-            ctl = load(spec.kernel, spec)(params, self.ctx)  # parameters were checked by validation
+            factory = load(spec.kernel, spec)
+            check_controller(spec, factory)  # as fisxkit validate does: a clear error, not a TypeError
+            ctl = factory(params, self.ctx)  # parameters were checked by validation
             self.controller_list.append(ctl)
             for point in spec.at:
                 self.controllers[point].append(ctl)

@@ -217,6 +217,9 @@ def test_signal_forms_and_their_exact_integrals():
     t = np.linspace(0.2, 1.3, 200001)
     assert sine.integral(0.2, 1.3) == pytest.approx(np.trapezoid([sine(x) for x in t], t), rel=1e-9)
     assert parse(3).integral(1, 2) == 3.0
+    for name in ([], {}, 3):  # a function named by a list or mapping is refused, not a TypeError
+        with pytest.raises(ValueError, match=r"expected a number, \{keyframes: .*; got \{.function.: "):
+            parse({"function": name})
 
 
 @pytest.mark.parametrize("entry,message", [

@@ -345,9 +345,7 @@ _WORDS = sorted({p.name for s in registry().all() for p in s.params} | set(SCHEM
 _VALUES = st.recursive(
     st.none() | st.booleans() | st.integers(-2, 30) | st.floats(-2, 50, allow_nan=False)
     | st.sampled_from([0, 0.0, 1e-9, 2.0, 16, 1024]) | st.sampled_from(_WORDS) | st.text(max_size=3),
-    lambda inner: st.lists(inner, max_size=4) | st.dictionaries(st.sampled_from(_WORDS), inner, max_size=3)
-    # the validator raises TypeError on a signal whose function is a list or mapping (fisxkit/signal.py)
-    .filter(lambda d: not isinstance(d.get("function"), (list, dict))),
+    lambda inner: st.lists(inner, max_size=4) | st.dictionaries(st.sampled_from(_WORDS), inner, max_size=3),
     max_leaves=6)
 
 

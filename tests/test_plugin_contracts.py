@@ -249,3 +249,26 @@ def test_a_controller_is_built_with_params_and_ctx_and_called_with_ctx(plugins, 
     sys.modules.pop("contract_nudge", None)  # each case writes its own module of that name
     reg = plugins(ControllerSpec(name="nudge", kernel="contract_nudge:Nudge"), contract_nudge=source)
     assert refused(reg, "{}", CONTROLLERS) == f"plugin 'nudge' of distribution 'contract-tests': {message}"
+    from fisxkit.simulation import Simulation
+    with pytest.raises(PluginError) as run:  # a run refuses it alike, before building it
+        Simulation(validate(SCENE % "{}" + CONTROLLERS, "s.yaml", reg), reg)
+    assert str(run.value) == f"plugin 'nudge' of distribution 'contract-tests': {message}"
+
+
+def test_a_constants_function_that_raises_is_named_not_a_traceback(monkeypatch):
+    import types
+
+    from fisxkit import build as build_module
+
+    config = validate("""\
+scene: {name: c}
+materials: {w: {radius: 0.05}}
+nodes: [{name: p, kind: particles, material: w, points: [[0, 0, 0]]}]
+dynamics: {gravity: {}}
+""")
+    broken = types.SimpleNamespace(constants=lambda params: 1 / 0)
+    monkeypatch.setattr(build_module, "load", lambda kernel, spec=None: broken)
+    with pytest.raises(PluginError) as e:
+        build_module.bind_dynamics(config, registry())
+    assert str(e.value) == ("plugin 'gravity' of distribution 'fisxkit': its constants(params) raised "
+                            "ZeroDivisionError: division by zero")
