@@ -101,6 +101,49 @@ def _plate(faces, points, extra="", ball="[[0.1, 0.0, 0.3]]", v="[[0, 0, -10]]",
 TRI = "[[-1, -1, 0], [1, -1, 0], [0, 1.5, 0]]"
 
 
+def _owner_reference(f, region, q, tri, pos):
+    """face_counts by its definition: the contact of face f on a shared edge or vertex counts
+    unless a face sharing it has a different (so closer) closest point of its own, and then only
+    for the lowest-numbered of the faces that find the same point."""
+    if region == 0:
+        return True
+    corners = [tri[f, region - 1], tri[f, region % 3]] if region <= 3 else [tri[f, region - 4]]
+    x = sh.closest_on_triangle(*q, *pos[tri[f, 0]], *pos[tri[f, 1]], *pos[tri[f, 2]])[:3]
+    for g in range(len(tri)):
+        if g == f or not all(v in tri[g] for v in corners):
+            continue
+        y = sh.closest_on_triangle(*q, *pos[tri[g, 0]], *pos[tri[g, 1]], *pos[tri[g, 2]])[:3]
+        if np.linalg.norm(np.subtract(x, y)) > 1e-9 or g < f:
+            return False
+    return True
+
+
+def test_contact_ownership_on_a_folded_mesh_against_its_definition():
+    """A pyramid on a square base (convex edges and vertices, faces meeting at several angles)
+    and a wavy fan around one vertex: for random points near them, every face's contact counts
+    exactly as the definition says, and the mesh's nearest point always counts for one face."""
+    pyramid = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0], [0.5, 0.5, 0.7]], float)
+    pyramid_tri = np.array([[0, 1, 4], [1, 2, 4], [2, 3, 4], [3, 0, 4], [0, 2, 1], [0, 3, 2]])
+    fan = np.array([[0, 0, 0]] + [[math.cos(a), math.sin(a), 0.05 * math.sin(3 * a)]
+                                  for a in np.linspace(0, 2 * math.pi, 7)[:-1]], float)
+    fan_tri = np.array([[0, k, k % 6 + 1] for k in range(1, 7)])
+    for pos, tri in ((pyramid, pyramid_tri), (fan, fan_tri)):
+        rank = np.arange(len(pos))
+        order = np.argsort(tri.ravel(), kind="stable")
+        start = np.searchsorted(tri.ravel()[order], np.arange(len(pos) + 1))
+        items = (order // 3).astype(np.int64)
+        for q in RNG.uniform(-0.6, 1.6, size=(3000, 3)):
+            counted, nearest = [], []
+            for f in range(len(tri)):
+                x, y, z, wa, wb, wc, region = sh.closest_on_triangle(*q, *pos[tri[f, 0]], *pos[tri[f, 1]], *pos[tri[f, 2]])
+                mine = sh.face_counts(f, region, *q, x, y, z, tri, start, items, pos, rank)
+                assert mine == _owner_reference(f, region, q, tri, pos), (q, f, region)
+                counted.append(mine)
+                nearest.append(np.linalg.norm(q - (x, y, z)))
+            closest = np.flatnonzero(np.isclose(nearest, min(nearest), rtol=0, atol=1e-12))
+            assert sum(counted[f] for f in closest) == 1, q  # the nearest point is pushed once
+
+
 def test_free_triangle_struck_by_a_particle_conserves_momentum():
     sim = _plate("[[0, 1, 2]]", TRI, fixed="false", plate_mass=0.4, ball="[[0.3, -0.2, 0.2]]", v="[[0.5, 0, -3]]")
     p0 = sim.momentum()

@@ -129,6 +129,29 @@ def closest_between_segments(p1x, p1y, p1z, q1x, q1y, q1z, p2x, p2y, p2z, q2x, q
 
 
 @njit(cache=True)
+def _same_feature(qx, qy, qz, pos, u, v, w, edge):
+    """Whether the closest point of triangle (u, v, w) (rows of ``pos``) to q is its vertex u
+    (``edge`` false) or lies on its edge uv (``edge`` true): q in that feature's Voronoi region
+    (Ericson 5.1.5's tests, boundaries included). -1 if the triangle is degenerate (no region
+    test: compare closest points instead)."""
+    ux, uy, uz = pos[u, 0], pos[u, 1], pos[u, 2]
+    ex, ey, ez = pos[v, 0] - ux, pos[v, 1] - uy, pos[v, 2] - uz
+    fx, fy, fz = pos[w, 0] - ux, pos[w, 1] - uy, pos[w, 2] - uz
+    nx, ny, nz = ey * fz - ez * fy, ez * fx - ex * fz, ex * fy - ey * fx
+    ee, ff = ex * ex + ey * ey + ez * ez, fx * fx + fy * fy + fz * fz
+    if nx * nx + ny * ny + nz * nz <= 1e-24 * (ee + ff) ** 2:
+        return -1
+    px, py, pz = qx - ux, qy - uy, qz - uz
+    d1 = ex * px + ey * py + ez * pz
+    d2 = fx * px + fy * py + fz * pz
+    if not edge:
+        return 1 if d1 <= 0.0 and d2 <= 0.0 else 0
+    d3 = d1 - ee  # e . (q - v)
+    d4 = d2 - (ex * fx + ey * fy + ez * fz)  # f . (q - v)
+    return 1 if d1 * d4 - d3 * d2 <= 0.0 else 0  # outside the triangle across uv (the projection on uv is shared)
+
+
+@njit(cache=True)
 def face_counts(f, region, qx, qy, qz, x, y, z, tri, vert_start, vert_faces, pos, rank):
     """Whether face f's contact at (x, y, z) in ``region`` counts for the particle at q."""
     if region == 0:
@@ -150,9 +173,20 @@ def face_counts(f, region, qx, qy, qz, x, y, z, tri, vert_start, vert_faces, pos
         if v >= 0 and tri[g, 0] != v and tri[g, 1] != v and tri[g, 2] != v:
             continue  # shares only the vertex u, not the edge uv
         a, b, c = rank[tri[g, 0]], rank[tri[g, 1]], rank[tri[g, 2]]
-        gx, gy, gz, wa, wb, wc, rg = closest_on_triangle(
-            qx, qy, qz, pos[a, 0], pos[a, 1], pos[a, 2], pos[b, 0], pos[b, 1], pos[b, 2], pos[c, 0], pos[c, 1], pos[c, 2])
-        if (gx - x) ** 2 + (gy - y) ** 2 + (gz - z) ** 2 > tol:
+        # g's other vertices: its third one (w) and, at a vertex, the two beside u
+        ru = rank[u]
+        if v >= 0:
+            rv = rank[v]
+            w = a if a != ru and a != rv else (b if b != ru and b != rv else c)
+            same = _same_feature(qx, qy, qz, pos, ru, rv, w, True)
+        else:
+            o1, o2 = (b, c) if a == ru else ((a, c) if b == ru else (a, b))
+            same = _same_feature(qx, qy, qz, pos, ru, o1, o2, False)
+        if same < 0:  # degenerate g: its own closest point, compared
+            gx, gy, gz, wa, wb, wc, rg = closest_on_triangle(
+                qx, qy, qz, pos[a, 0], pos[a, 1], pos[a, 2], pos[b, 0], pos[b, 1], pos[b, 2], pos[c, 0], pos[c, 1], pos[c, 2])
+            same = 0 if (gx - x) ** 2 + (gy - y) ** 2 + (gz - z) ** 2 > tol else 1
+        if same == 0:
             return False  # g has a closer point of its own: the contact is g's
         if g < f:
             return False  # the same point: the lowest-numbered face counts it
