@@ -62,11 +62,11 @@ VALID = {
 }
 # Relative error of alpha (hence of k) fitted with erfc to the profiles at diffusion lengths of
 # 8, 12 and 16 spacings, against effective_conductivity (times the bar's section factor), over the
-# full run's settings: measured at most 0.4 % (docs/validation.md), stated 1 %. The fit's bias
+# full run's settings: measured at most 0.73 % (4r/s = 2.35; docs/validation.md), stated 1 %. The fit's bias
 # is the lattice's: about -0.5 (s / l)^2 at a diffusion length l (-2 % at 5 spacings).
 ERROR = 0.01
 # The second moment of the two half-spaces' spreading gives alpha without fitting a shape; the
-# law is exact for it (measured 1e-5). Bound:
+# law is exact for it (measured at most 1.6e-4, the bar's finite length). Bound:
 MOMENT_ERROR = 1e-3
 # Largest deviation of a measured profile from erfc with the fitted alpha, over the three
 # times, as a fraction of T1 - T0 (measured at most 0.2 %).
@@ -427,23 +427,23 @@ def _markdown(rows, quick, summary) -> str:
     seconds = sum(r["seconds"] for r in rows)
     base = rows[0]
     lines = [f"## {TITLE}", "",
-             "A bar of particles on which no force acts (the thermal dynamic alone); the half x < 0 starts at "
+             ("A bar of particles on which no force acts (the thermal dynamic alone); the half x < 0 starts at "
              f"T1 = {T1:g} K, the rest at T0 = {T0:g} K, and the section-mean temperature of every lattice plane "
              "is compared with the two half-spaces solution T0 + (T1 - T0)/2 erfc(x / (2 sqrt(alpha t))) "
              "(Carslaw and Jaeger 1959, *Conduction of Heat in Solids*, 2nd ed., Oxford, section 2.4: an "
              "analytic reference, no tabulated data); `held` holds the half x < 0 at T1 with `hold-temperature` "
              "and is compared with the semi-infinite bar, T0 + (T1 - T0) erfc((x - x_b) / (2 sqrt(alpha t))), "
              "x_b the last held plane. Particles never move; the step is 1/20 of the explicit limit "
-             "c / (g x neighbours).", "",
-             "**The law**: k = C(4r/s) g / s (W/(m K) from W/K and m), C = sum_j (dx_j/s)^2 / (2 V/s^3) over "
+             "c / (g x neighbours)."), "",
+             ("**The law**: k = C(4r/s) g / s (W/(m K) from W/K and m), C = sum_j (dx_j/s)^2 / (2 V/s^3) over "
              "the lattice neighbours within the thermal reach 4r (strictly), V the volume per particle; "
              "alpha = k V / c (c the particle's heat capacity, J/K). It is the long-wavelength limit of the "
              "pair network (for T = x^2, c dT/dt = g sum_j dx_j^2 = 2 k V). The bars are 4 x 4 particles in "
              "section (8 x 8 for `wide`): their lateral surfaces lack neighbours, so a bar conducts as the bulk "
              "times its section factor f (the mean of sum_j dx_ij^2 over a plane's particles, from the "
              "engine's own pairs, over the bulk's), and the bulk k is alpha_fit / f * c / V. For a W x W cubic "
-             "section at 4r/s < 2, f = (1 - 2/(3W))^2: thin objects conduct less than the bulk law says.", "",
-             "**Two measurements of alpha**: (1) erfc fitted by least squares to the profiles at diffusion "
+             "section at 4r/s < 2, f = (1 - 2/(3W))^2: thin objects conduct less than the bulk law says."), "",
+             ("**Two measurements of alpha**: (1) erfc fitted by least squares to the profiles at diffusion "
              "lengths l = 2 sqrt(alpha t) of 8, 12 and 16 spacings; (2) for the two half-spaces, the second "
              "moment of the spreading, int x (T - T_initial) dx = (T1 - T0) alpha t, which holds exactly for the "
              "continuum and for the lattice network alike (the variance of a random walk), so it tests the law "
@@ -451,9 +451,9 @@ def _markdown(rows, quick, summary) -> str:
              f"setting the fit at each length alone is off by {100 * base['error_l8']:+.2f} %, "
              f"{100 * base['error_l12']:+.2f} % and {100 * base['error_l16']:+.2f} % at l = 8, 12 and 16 "
              "spacings (about -0.5 (s/l)^2 in the bar's units): features narrower than about 8 spacings "
-             "diffuse visibly slower than the law says.", "",
-             "| setting | packing | 4r/s | g (W/K) | c (J/K) | s (m) | C | f | k map (W/(m K)) | k measured | "
-             "alpha error, erfc fit | alpha error, moment | profile error (of T1 - T0) |",
+             "diffuse visibly slower than the law says."), "",
+             ("| setting | packing | 4r/s | g (W/K) | c (J/K) | s (m) | C | f | k map (W/(m K)) | k measured | "
+             "alpha error, erfc fit | alpha error, moment | profile error (of T1 - T0) |"),
              "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         moment = "" if r["boundary"] != "halves" else f"{100 * r['moment_error']:+.3f} %"
@@ -464,29 +464,29 @@ def _markdown(rows, quick, summary) -> str:
                      f"{100 * r['alpha_error']:+.2f} % | {moment} | {100 * r['profile_error']:.2f} % |")
     ok = summary["alpha"] <= ERROR
     lines += ["",
-              f"Within VALID: largest erfc-fit error of alpha {100 * summary['alpha']:.2f} % (stated bound "
+              (f"Within VALID: largest erfc-fit error of alpha {100 * summary['alpha']:.2f} % (stated bound "
               f"{100 * ERROR:g} %: {'within' if ok else 'OUTSIDE'}); largest moment error "
               f"{100 * summary['moment']:.3f} % (bound {100 * MOMENT_ERROR:g} %); largest profile deviation from "
               f"erfc with the fitted alpha {100 * summary['profile']:.2f} % of T1 - T0 (bound "
               f"{100 * PROFILE_ERROR:g} %). The map's lattice sum "
               f"{'equals' if summary['lattice_sum'] else 'does NOT equal'} the engine's network moment of an "
               "interior particle of a 9-spacing cube (to 1e-6) in every setting. alpha is linear in g and in "
-              "1/c, and k scales as 1/s at a fixed 4r/s (`small`), as the law says.", ""]
+              "1/c, and k scales as 1/s at a fixed 4r/s (`small`), as the law says."), ""]
     bad = [r for r in rows if not r["in_valid"]]
     for r in bad:
-        lines += [f"`{r['setting']}` puts a lattice shell on the reach (4r/s = {r['reach_over_spacing']:.3f}, "
+        lines += [(f"`{r['setting']}` puts a lattice shell on the reach (4r/s = {r['reach_over_spacing']:.3f}, "
                   f"clearance {r['shell_clearance']:.1e}): whether a pair at exactly 2s is counted depends on the "
                   "round-off of its positions, so the network is not uniform along the bar (the plane means of "
                   f"sum_j dx_ij^2 differ by {100 * r['network_uniformity']:.0f} %) and the bar conducts "
                   f"{100 * r['moment_error']:+.0f} % off the central planes' prediction. This is the cubic "
                   "block's default spacing (2 r): scenes that need a known conductivity should use a spacing "
-                  f"that keeps every shell at least {VALID['shell_clearance']:g} (relative) away from 4r.", ""]
-    lines += ["Forward map `effective_conductivity(conductance, spacing, radius, packing)`, inverse "
+                  f"that keeps every shell at least {VALID['shell_clearance']:g} (relative) away from 4r."), ""]
+    lines += [("Forward map `effective_conductivity(conductance, spacing, radius, packing)`, inverse "
               "`conductance_parameter(k, spacing, radius, packing)`, and `diffusivity(...)`; valid for lattice "
               f"packings over {VALID['reach_over_spacing'][0]} <= 4r/s <= {VALID['reach_over_spacing'][1]} away "
               "from shells; not measured for moving (fluid) particles, where C depends on the pair distribution. "
-              "The explicit update needs dt sum_j g / c < 1 (unchecked by the engine).", "",
-              f"Run time {seconds:.0f} s of stepping for {len(rows)} settings"
+              "The explicit update needs dt sum_j g / c < 1 (unchecked by the engine)."), "",
+              (f"Run time {seconds:.0f} s of stepping for {len(rows)} settings"
               f"{' (quick: the first and the g = 2 settings)' if quick else ''}; one row per setting in "
-              "`heat.csv`; `heat.png`: the first setting's profiles against erfc and every setting's error.", ""]
+              "`heat.csv`; `heat.png`: the first setting's profiles against erfc and every setting's error."), ""]
     return "\n".join(lines)
