@@ -94,6 +94,7 @@ def test_viscosity_map_round_trips_and_refuses_bad_input():
     assert visc.in_valid(0.05, 0.1, 20.0, 0.02, 5)
     assert not visc.in_valid(0.055, 0.1, 20.0, 0.02, 5)  # 2r/s = 1.1: measured to jam, outside
     assert not visc.in_valid(0.05, 0.1, 20.0, 0.1, 5)  # fast shear
+    assert not visc.in_valid(0.05, 0.1, 20.0, 0.02, 7)  # a wider gap: measured 16 % more viscous
     for bad in [(-1.0, 0.05, 0.1), (1.0, 0.0, 0.1), (1.0, 0.05, -0.1)]:
         with pytest.raises(ValueError):
             visc.effective_viscosity(*bad)

@@ -41,9 +41,10 @@ from . import Result
 
 TITLE = "Compressibility: a resting column under gravity against the springs' linear pressure law"
 
-ERROR = 0.05  # relative: |measured bottom density change / predicted - 1|, where the lattice holds
+ERROR = 0.01  # relative: |measured bottom density change / predicted - 1| where the lattice holds (measured: 0.3 %)
 # The lattice holds (measured, full run) where the predicted bottom strain rho g h / K is at most
-# this; beyond it the column buckles (measured at 2.8 %: the layers collapse by 17 %).
+# this: it held at 0.94 % (k = 6e4 N/m) and buckled at 2.8 % (k = 2e4 N/m: the bottom layers
+# 28 % denser than the lattice, restructured).
 HOLDS_BELOW = 0.01
 
 BASE = {
@@ -132,7 +133,7 @@ def measure(setting: dict) -> dict:
         # interior layers: 2 .. L - 3 have every neighbour within h = 2.5 s (faces count as nothing)
         "pseudo_density_deep": float(D[2]), "pseudo_density_shallow": float(D[L - 3]),
         "pseudo_density_unloaded": _lattice_pseudo_density(s, st["attraction_range"]),
-        "dt": sim.last_dt, "steps_per_second": state.step / state.time, "steps": state.step,
+        "dt": state.time / state.step, "steps_per_second": state.step / state.time, "steps": state.step,
         "rms_speed": speed, "seconds": seconds, "compile_seconds": t1 - t0,
         "monotonic": bool(np.all(np.diff(n_meas) <= 1e-9)),
     }
@@ -226,7 +227,7 @@ def _markdown(rows, quick, worst, passed) -> str:
         "depth h is delta / (s - delta) ~ rho g h / K, rho = m / s^3 (Hooke's law; an analytic reference, no "
         f"tabulated data). Bottom: the contact under the {b['layers'] - 1} layers above it, h = {(b['layers'] - 1) * b['spacing']:g} m.", "",
         "| k (N/m) | K (Pa) | rho g h / K | bottom change measured | predicted delta/(s - delta) | error | top change | "
-        "D deepest / shallowest interior layer / unloaded lattice | dt (s) | steps per simulated second | lattice holds | rms speed (m/s) | s |",
+        "D deepest / shallowest interior layer / unloaded lattice | mean dt (s) | steps per simulated second | lattice holds | rms speed (m/s) | s |",
         "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:

@@ -21,8 +21,10 @@ neighbours). Off 2 r / s = 1 the measured viscosity is not a smooth function of 
 fluid migrates across the gap. So the map is stated at 2 r / s = 1 only. It holds only where
 the stress is the viscosity dynamic's (slow shear, Stokes number St = m gamma / c small: the
 drag relaxes a particle's velocity to the flow's much faster than the flow shears it) and for
-the structure it was measured on (see the report: a disordered packing at the same density is
-not Newtonian).
+the structure and gap it was measured on (see the report: a disordered packing at the same
+density is not Newtonian, and the same lattice-start fluid in gaps of 8 and 10 spacings measured
+16 % and 64 % more viscous than in the gap of 6 spacings the map is fitted on, its local
+viscosity rising across the gap: the bulk viscosity of the model is not established here).
 
 Set-up. fisxkit has no periodic boundaries, and a plane layer between walls has ends where the
 fluid leaves. The case runs the periodic form of plane Couette flow: the annulus between two
@@ -58,10 +60,10 @@ from . import Result
 
 TITLE = "Viscosity: Couette flow between rotating cylinders against the analytic profile"
 
-# Fitted on the full run's lattice-start settings (docs/validation.md): K_V is the least-squares
-# value of mu_eff / (c / s) over the settings inside VALID (measured: 0.147 at s = 0.05 and 0.07 m,
-# 0.15 at 0.1 m, St 0.008..0.016; it rises to 0.16 at St = 0.036).
-K_V = 0.150
+# Fitted on the full run's lattice-start settings in VALID (docs/validation.md; 8 settings, c 10..40
+# N s/m, s 0.05..0.1 m, St 0.004..0.017): the least-squares value of mu_eff / (c / s) is 0.1448,
+# every setting within 2.7 % of it.
+K_V = 0.145
 # Where the fit was measured (the full run's settings in VALID): beyond it the law is untested or,
 # for 2 r / s, measured to fail (the report's rows outside VALID).
 VALID = {
@@ -70,9 +72,11 @@ VALID = {
     "radius": (0.025, 0.05),                 # m
     "spacing": (0.05, 0.1),                  # m
     "stokes": (0.0, 0.04),                   # St = m gamma / c (measured shear rate)
-    "layers": (5, 7),                        # fluid rings across the gap
+    "layers": (5, 5),                        # fluid rings across the gap: the gap of 6 spacings only (wider: see ERROR)
 }
-ERROR = 0.08  # relative: the largest |mu_measured / mu_map - 1| over the settings in VALID, rounded up
+ERROR = 0.05  # relative: the largest |mu_measured / mu_map - 1| over the settings in VALID, rounded up
+# (measured 2.7 %). Not a bulk value: the same fluid in wider gaps measured 16 % (7 rings) and 64 %
+# (9 rings) above the map, its local viscosity rising across the gap (the report's rows outside VALID).
 PROFILE_ERROR = 0.01  # RMS residual of the A R + B / R fit over the interior bins, in units of U
 STEADY_ERROR = 0.1  # |T_inner + T_outer| / T: torques balance once the flow is steady
 
@@ -81,7 +85,8 @@ def effective_viscosity(viscosity: float, radius: float, spacing: float) -> floa
     """Dynamic viscosity (Pa s) of a fluid of particles of ``radius`` (m) at ``spacing`` (m,
     number density 1 / spacing^3) whose ``viscosity`` field is ``viscosity`` (N s/m):
     K_V c / s, fitted on this case's Couette runs (full run, lattice start: rings of particles
-    at the spacing, 5 and 7 across the gap, slow shear). Valid within ``VALID``: 2 r / s = 1 (the
+    at the spacing, 5 across a gap of 6 spacings, slow shear; wider gaps measured more viscous,
+    so this is not established as the bulk value). Valid within ``VALID``: 2 r / s = 1 (the
     block's default spacing; ``radius`` is checked against it, off it the measured viscosity
     is far from this), c 5..40 N s/m, St = m gamma / c < 0.04; error ``ERROR``."""
     if viscosity < 0 or radius <= 0 or spacing <= 0:
@@ -138,7 +143,7 @@ FULL = [
     {"name": "s=0.05", "radius": 0.025, "spacing": 0.05, "viscosity": 10.0},
     {"name": "s=0.05 c=20", "radius": 0.025, "spacing": 0.05, "viscosity": 20.0},
     {"name": "7 rings", "layers": 7},
-    {"name": "random c=10", "structure": "random", "viscosity": 10.0},
+    {"name": "9 rings", "layers": 9},
     {"name": "random c=20", "structure": "random"},
     {"name": "random c=40", "structure": "random", "viscosity": 40.0},
 ]
@@ -309,6 +314,10 @@ def measure(setting: dict) -> dict:
     lin = np.polyval(np.polyfit(Rb, u, 1), Rb)
     mu_map = effective_viscosity(c, r, s)
     stokes = m * gamma_mid / c
+    # local viscosity between adjacent bins: tau = T / (2 pi R^2 Z) over gamma = -R d(u/R)/dR
+    r_pair = 0.5 * (Rb[1:] + Rb[:-1])
+    gamma_pair = -r_pair * np.diff(u / Rb) / np.diff(Rb)
+    mu_local = T / (2.0 * math.pi * r_pair ** 2 * Z) / gamma_pair / mu
     row = {
         "setting": st["name"], "structure": st["structure"], "radius": r, "spacing": s, "viscosity": c,
         "layers": N, "mass": m, "dt": dt, "steps": n_settle + n_avg,
@@ -320,6 +329,7 @@ def measure(setting: dict) -> dict:
         "profile_rms": float(np.sqrt(np.mean((u[inner_bins] - fit[inner_bins]) ** 2)) / U),
         "linear_rms": float(np.sqrt(np.mean((u - lin) ** 2)) / U),
         "slip_inner": (w_i * R_i - (A * R_i + B / R_i)) / U, "slip_outer": ((A * R_o + B / R_o) - w_o * R_o) / U,
+        "mu_local_min": float(mu_local.min()), "mu_local_max": float(mu_local.max()),
         "density_min": float(density.min() * s ** 3), "density_max": float(density.max() * s ** 3),
         "seconds": seconds, "compile_seconds": t1 - t0,
     }
@@ -331,7 +341,8 @@ def measure(setting: dict) -> dict:
 
 COLUMNS = ["setting", "structure", "radius", "spacing", "viscosity", "layers", "mass", "dt", "steps", "wall_speed",
            "shear_rate", "stokes", "reynolds", "mu_eff", "mu_map", "error", "tau_inner", "tau_outer",
-           "torque_imbalance", "profile_rms", "linear_rms", "slip_inner", "slip_outer", "density_min",
+           "torque_imbalance", "profile_rms", "linear_rms", "slip_inner", "slip_outer", "mu_local_min", "mu_local_max",
+           "density_min",
            "density_max", "in_valid", "seconds"]
 
 
@@ -405,7 +416,7 @@ def _plot(path, rows):
                 label="random packing, s = 0.1 m (outside the map)")
     ax.set_xlabel("viscosity parameter c (N s/m)")
     ax.set_ylabel("mu_eff (Pa s)")
-    ax.set_title("mu_eff against c (lines: the map K_V (c/s)(3 - s/r)^2)", fontsize=9)
+    ax.set_title("mu_eff against c (lines: the map K_V c / s, at 2r/s = 1)", fontsize=9)
     ax.legend(fontsize=7)
     ax.grid(alpha=0.3)
     fig.tight_layout()
@@ -437,7 +448,8 @@ def _markdown(rows, quick, summary, passed) -> str:
     rnd = [r for r in rows if r["structure"] == "random"]
     off = [r for r in rows if r["structure"] == "lattice" and not r["in_valid"]]
     radius_off = [r for r in off if abs(2 * r["radius"] / r["spacing"] - 1.0) > 1e-9]
-    rate_off = [r for r in off if abs(2 * r["radius"] / r["spacing"] - 1.0) <= 1e-9]
+    rate_fast = [r for r in off if abs(2 * r["radius"] / r["spacing"] - 1.0) <= 1e-9 and r["layers"] == BASE["layers"]]
+    wide = [r for r in off if r["layers"] != BASE["layers"]]
     v = VALID
     lines = [
         f"## {TITLE}", "",
@@ -468,8 +480,8 @@ def _markdown(rows, quick, summary, passed) -> str:
         "`viscosity_parameter(mu, radius, spacing)`.", "",
         "| setting | structure | r (m) | s (m) | c (N s/m) | rings | St | Re | mu_eff (Pa s) | map (Pa s) | error | "
         "tau in / out (Pa) | torque imbalance | profile rms / U | linear rms / U | slip in / out (U) | "
-        "n s^3 min..max | in VALID | steps | s |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "local mu / mu_eff across the gap | n s^3 min..max | in VALID | steps | s |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         lines.append(
@@ -478,6 +490,7 @@ def _markdown(rows, quick, summary, passed) -> str:
             f"{100 * r['error']:+.1f} % | {r['tau_inner']:.3g} / {r['tau_outer']:.3g} | "
             f"{100 * r['torque_imbalance']:+.1f} % | {r['profile_rms']:.4f} | "
             f"{r['linear_rms']:.4f} | {r['slip_inner']:+.3f} / {r['slip_outer']:+.3f} | "
+            f"{r['mu_local_min']:.2f}..{r['mu_local_max']:.2f} | "
             f"{r['density_min']:.2f}..{r['density_max']:.2f} | {'yes' if r['in_valid'] else 'no'} | {r['steps']} | "
             f"{r['seconds']:.0f} |")
     lines += [
@@ -491,22 +504,27 @@ def _markdown(rows, quick, summary, passed) -> str:
         f"**Where the map holds (VALID).** 2 r / s = 1 (the block's default spacing), c {v['viscosity'][0]:g}.."
         f"{v['viscosity'][1]:g} N s/m, r {v['radius'][0]:g}..{v['radius'][1]:g} m, s {v['spacing'][0]:g}.."
         f"{v['spacing'][1]:g} m, Stokes number St = m gamma / c below {v['stokes'][1]:g} (Reynolds numbers U G / nu "
-        f"{_span([r['reynolds'] for r in valid], '.2g')} in these runs), {v['layers'][0]} to {v['layers'][1]} rings "
-        "across the gap, the lattice start. The bundled scenes' c (0.3..0.4 N s/m) was not run: there the viscous "
+        f"{_span([r['reynolds'] for r in valid], '.2g')} in these runs), {v['layers'][0]} rings across a gap of "
+        f"{v['layers'][0] + 1} spacings, the lattice start. The bundled scenes' c (0.3..0.4 N s/m) was not run: there the viscous "
         "time across a gap of a few spacings is thousands of seconds, and the flows those scenes make are far from "
         "slow shear (St >> 1), where the stress is the contacts' and the particles' inertia, not this law's.", "",
     ]
     if quick:
         lines += ["**What the map does not cover**: the settings outside VALID (2 r / s off 1, faster shear, a random "
-                  "packing) run in the full report only (`fisxkit report validation viscosity`).", ""]
+                  "packing, wider gaps) run in the full report only (`fisxkit report validation viscosity`).", ""]
     else:
         lines += [
             "**What the map does not cover** (the rows outside VALID, measured):",
             f"- *2 r / s off 1*: {_ratios(radius_off)}. Overlapping particles in a closed gap jam (a contact "
             "stress); at 2 r / s = 0.9 the rings come apart and the particles migrate across the gap. Neither follows "
             "the kernel weight (3 - s / r)^2.",
-            f"- *Rate*: {_ratios(rate_off, stokes=True)}: the viscosity rises with the Stokes number (inertia in the "
+            f"- *Rate*: {_ratios(rate_fast, stokes=True)}: the viscosity rises with the Stokes number (inertia in the "
             "collisions).",
+            f"- *Gap width*: {_ratios(wide)}. The same fluid in a wider gap is more viscous, and its local viscosity "
+            "(column 'local mu', between adjacent rings) is not uniform: it rises from the inner wall to the outer, "
+            "where the shear rate is lower. The rings do not slide as a Newtonian fluid would over more than a "
+            "few layers; the map is a 6-spacing gap's, and the bulk viscosity of this model is not established "
+            "by this case.",
             f"- *Structure*: the same density started as a random packing: {_ratios(rnd, by_c=True)}, the particles "
             f"migrating (n s^3 {_span([r['density_min'] for r in rnd], '.2f')} to "
             f"{_span([r['density_max'] for r in rnd], '.2f')}). Not Newtonian: at the same St the ratio falls as c "
