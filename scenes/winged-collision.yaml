@@ -5,7 +5,7 @@
 # the nearest neighbour's distance (at most 0.02 m, so no two vertices of a model touch), braced
 # by binders within 0.6 m. They fly at each other with their wings overlapping, meet through
 # cylinder-cylinder contact, exchange momentum and tumble apart. No gravity.
-# Full run (40 frames, 0.8 s): about 15 s on two cores.
+# Full run (40 frames, 0.8 s): 33 s on two cores shared with other work.
 scene:
   name: winged-collision
   description: Two winged models built of binders and cylinders collide wing to wing in mid-air and tumble apart.

@@ -4,7 +4,7 @@
 # stiff airframe: edge binders alone leave the flat wings free to fold. It coasts at 5 m/s
 # through a floating 16 x 16 x 8 field (no gravity); the grains meet its faces through shadow
 # particles, are knocked aside and forward, and the model comes out 6 % slower, intact.
-# Full run (40 frames, 0.8 s): about 20 s on two cores.
+# Full run (40 frames, 0.8 s): 27 s on two cores shared with other work.
 scene:
   name: winged-field
   description: A braced winged model coasts through a floating field of 2,048 particles and knocks it aside.

@@ -8,7 +8,7 @@
 # left (+y): a constant yaw torque, so the turn tightens. Lift (a world-frame impulse of the
 # model's weight, 169 x 0.01 kg x 9.81 m/s^2, shared by mass) holds it level above the hills.
 # There is no air: the path bends less than the nose turns.
-# Full run (60 frames, 3 s): about 45 s on two cores.
+# Full run (60 frames, 3 s): 68 s on two cores shared with other work.
 scene:
   name: winged-flyover
   description: A winged model flies over hills on a thrust map that gives its right wing more thrust, so it turns left.

@@ -4,7 +4,7 @@
 # back, and the model punches through, slowed to about 26 m/s and elastically bent. Stiffer
 # contacts and a 4e-5 s step keep the overlaps small at these speeds: no grain tunnels through
 # the 3 mm thick faces.
-# Full run (50 frames, 0.2 s): about 20 s on two cores.
+# Full run (50 frames, 0.2 s): 22 s on two cores shared with other work.
 scene:
   name: winged-impact
   description: A winged model strikes a dense floating block of particles at 30 m/s; the block bursts into a spray.

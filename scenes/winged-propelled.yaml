@@ -4,7 +4,7 @@
 # impulse and the model leaves the far side at about 5 m/s. One thread: the two cores here are
 # shared, and numba's threads then wait on each other (a 4,129-particle step took 15 times as
 # long on two threads).
-# Full run (50 frames, 1 s): about 40 s on two cores.
+# Full run (50 frames, 1 s): 22 s on two cores shared with other work.
 scene:
   name: winged-propelled
   description: A winged model driven by a body-frame thrust ploughs through a floating field; 4,129 particles in all.

@@ -206,7 +206,7 @@ def test_fig27_two_models_of_binders_and_cylinders_exchange_momentum():
     pa, pb, total = momentum(sim, a), momentum(sim, b), momentum(sim, a | b)
     L0 = (s.mass[:, None] * np.cross(s.position, s.velocity)).sum(0)
     shapes = s.position[a].copy(), s.position[b].copy()
-    sim.run(15)  # 0.3 s: they meet at about 0.17 s and part
+    sim.run(14)  # 0.28 s: they meet at about 0.17 s and part by 0.26 s
     qa, qb = momentum(sim, a), momentum(sim, b)
     assert np.allclose(qa + qb, total, rtol=0, atol=1e-13 * np.linalg.norm(pa))  # to round-off
     L = (s.mass[:, None] * np.cross(s.position, s.velocity)).sum(0)
