@@ -64,10 +64,21 @@ BACKEND = (
     Param("type", "str", "single-scope", doc="backend plugin name"),
     Param("threads", "int", 0, min=0, doc="numba threads; 0 uses every core"),
 )
+PHYSICAL = ("viscosity_pa_s", "surface_tension", "conductivity")  # a material's values in physical units
 MATERIAL = (
     Param("radius", "float", unit="m", doc="particle radius", min=0, open_min=True),
     Param("mass", "float", None, "kg", "particle mass; default from density", min=0, open_min=True),
     Param("density", "float", 1000.0, "kg/m^3", "mass = density * 4/3 pi radius^3 unless mass is given",
+          min=0, open_min=True),
+    # physical units, turned into model parameters by the calibrations (fisxkit/validation/calibration.py)
+    Param("preset", "choice", None, choices=("water", "glycerol", "honey"),
+          doc="a fluid's measured properties (density, and what the declared dynamics model of viscosity, "
+              "surface tension, conductivity), converted by the calibrations; refused outside their range"),
+    Param("viscosity_pa_s", "float", None, "Pa s", "dynamic viscosity; sets the viscosity field", min=0, open_min=True),
+    Param("surface_tension", "float", None, "N/m", "sets the attraction dynamic's stiffness", min=0, open_min=True),
+    Param("conductivity", "float", None, "W/(m K)", "thermal conductivity; sets the conductance field (a lattice)",
+          min=0, open_min=True),
+    Param("spacing", "float", None, "m", "particle spacing the physical values are converted at (default 2 radius)",
           min=0, open_min=True),
 )
 NODE = (
@@ -239,6 +250,9 @@ def validate(text: str, file: str = "<scene>", registry=None, lines=True) -> Sce
                 if f.name not in produced:
                     c.field_owners.setdefault(f.name, []).append(name)
     materials, bad_materials = _materials(c, data.get("materials"), fields)
+    if any(any(m.get(k) is not None for k in ("preset",) + PHYSICAL) for m in materials.values()):
+        from ..validation.calibration import apply
+        apply(c, data.get("materials"), materials, dynamics, data.get("dynamics"))
     nodes = _nodes(c, data.get("nodes"), reg, materials, dynamics, (bad_materials, bad_dynamics), fields)
     controllers = _controllers(c, data.get("controllers"), reg, dynamics, materials, nodes)
     from ..render.options import check as check_render  # descriptors only: no VTK

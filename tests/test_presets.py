@@ -1,0 +1,60 @@
+"""Materials in physical units: presets and viscosity_pa_s / conductivity / surface_tension
+turned into model parameters by the calibrated maps, and refused outside their range with the
+file, line and key."""
+import pytest
+
+import fisxkit
+from fisxkit.validation import heat, surface_tension, viscosity
+
+BASE = """\
+scene: {{name: p}}
+materials:
+  m: {{radius: 0.05, {material}}}
+nodes: [{{name: b, kind: block, material: m, size: [0.4, 0.4, 0.4]}}]
+dynamics: {{repulsion: {{{repulsion}}}, {dynamics}}}
+"""
+
+
+def config(material, dynamics, repulsion=""):
+    return fisxkit.load_scene(BASE.format(material=material, dynamics=dynamics, repulsion=repulsion)).config
+
+
+def refused(material, dynamics, repulsion=""):
+    with pytest.raises(fisxkit.SceneError) as e:
+        config(material, dynamics, repulsion)
+    return str(e.value)
+
+
+def test_a_preset_sets_density_and_the_viscosity_field_from_the_calibration():
+    m = config("preset: honey", "viscosity: {}").materials["m"]
+    assert m["density"] == 1420.0
+    assert m["viscosity"] == pytest.approx(viscosity.viscosity_parameter(10.0, 0.05, 0.1))
+    assert viscosity.effective_viscosity(m["viscosity"], 0.05, 0.1) == pytest.approx(10.0, rel=1e-12)
+    assert config("preset: honey, density: 1400", "viscosity: {}").materials["m"]["density"] == 1400.0
+    assert config("preset: water", "gravity: {}").materials["m"]["density"] == 998.2  # nothing else modelled
+
+
+def test_physical_values_outside_the_calibration_are_refused_at_their_key():
+    assert refused("preset: water", "viscosity: {}") == (
+        "<scene>:3:21: materials/m: key 'preset': water: viscosity_pa_s = 0.001002: outside the calibrated range "
+        "7.25..58 Pa s at radius 0.05 m and spacing 0.1 m (the model's fluid at this resolution is not that thin; "
+        "docs/validation.md)")
+    assert refused("viscosity_pa_s: 20", "gravity: {}") == (
+        "<scene>:3:21: materials/m: key 'viscosity_pa_s': viscosity_pa_s sets the viscosity dynamic's viscosity, "
+        "which the scene does not declare; add viscosity under dynamics or remove viscosity_pa_s")
+    assert "give viscosity (the model's parameter) or viscosity_pa_s (physical), not both" in refused(
+        "viscosity_pa_s: 20, viscosity: 3", "viscosity: {}")
+    assert "4 r / s = 2, spacing 0.1 m: give the material's spacing" in refused("conductivity: 50", "thermal: {}")
+
+
+def test_conductivity_and_surface_tension_round_trip_through_their_maps():
+    m = config("conductivity: 80, spacing: 0.11", "thermal: {}").materials["m"]
+    assert heat.effective_conductivity(m["conductance"], 0.11, 0.05) == pytest.approx(80.0, rel=1e-12)
+    attraction = "attraction: {range: 0.25, rest_density: 4.2}"
+    repulsion = "stiffness: 2000.0, restitution: 0.5"
+    d = config("surface_tension: 60", attraction, repulsion).dynamics["attraction"]
+    assert surface_tension.effective_surface_tension(d["stiffness"], 0.25, 4.2, 0.05) == pytest.approx(60.0, rel=1e-12)
+    assert "outside the calibrated range 47.9..192 N/m with this repulsion (stiffness 2000 N/m)" in refused(
+        "surface_tension: 0.07", attraction, repulsion)
+    assert "surface_tension sets the attraction's stiffness, which the scene also gives: remove one" in refused(
+        "surface_tension: 60", "attraction: {range: 0.25, rest_density: 4.2, stiffness: 8}", repulsion)
