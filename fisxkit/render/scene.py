@@ -51,6 +51,39 @@ def _cells(ids):
     return cells
 
 
+def _faces_mapper(frame, faces):
+    """Shaded triangles with computed normals (edges sharper than 45 degrees stay sharp)."""
+    from vtkmodules.vtkFiltersCore import vtkPolyDataNormals
+    from vtkmodules.vtkRenderingCore import vtkPolyDataMapper
+    poly = _points(frame.points)
+    poly.SetPolys(_cells(faces))
+    normals = vtkPolyDataNormals()
+    normals.SetInputData(poly)
+    normals.SetFeatureAngle(45.0)
+    m = vtkPolyDataMapper()
+    m.SetInputConnection(normals.GetOutputPort())
+    m.ScalarVisibilityOff()
+    return m
+
+
+def _tubes_mapper(frame, cylinders):
+    """Tubes whose radius follows their particles' radii."""
+    from vtkmodules.vtkFiltersCore import vtkTubeFilter
+    from vtkmodules.vtkRenderingCore import vtkPolyDataMapper
+    poly = _points(frame.points, {"radius": frame.arrays["radius"]})
+    poly.GetPointData().SetActiveScalars("radius")
+    poly.SetLines(_cells(cylinders))
+    tube = vtkTubeFilter()
+    tube.SetInputData(poly)
+    tube.SetVaryRadiusToVaryRadiusByAbsoluteScalar()
+    tube.SetNumberOfSides(12)
+    tube.CappingOn()
+    m = vtkPolyDataMapper()
+    m.SetInputConnection(tube.GetOutputPort())
+    m.ScalarVisibilityOff()
+    return m
+
+
 def _actor(mapper, color=None, opacity=1.0, specular=0.0, ambient=0.0):
     """An actor; geometry gets some ambient light so faces seen edge-on by the headlight are
     not black (particles get none: a sphere's centre then shows its colour map colour exactly)."""
@@ -179,7 +212,6 @@ class FrameRenderer:
     def actors(self, frame, surface=None):
         """Every actor of ``frame``; ``surface``: its extracted fluid surface, drawn instead of the
         free particles' spheres."""
-        from vtkmodules.vtkFiltersCore import vtkPolyDataNormals, vtkTubeFilter
         from vtkmodules.vtkRenderingCore import vtkPolyDataMapper
 
         o = self.options
@@ -197,31 +229,12 @@ class FrameRenderer:
         if still.any():
             out.append(self._spheres(frame.points[still], radius[still], None if self.field in MOTION else values[still],
                                      color=FIXED, opacity=o["fixed_opacity"]))
-        if len(frame.faces):
-            poly = _points(frame.points)
-            poly.SetPolys(_cells(frame.faces))
-            normals = vtkPolyDataNormals()
-            normals.SetInputData(poly)
-            normals.SetFeatureAngle(45.0)  # sharp edges (a tray's corners) stay sharp
-            m = vtkPolyDataMapper()
-            m.SetInputConnection(normals.GetOutputPort())
-            m.ScalarVisibilityOff()
-            moving = not fixed[frame.faces].all()
-            out.append(_actor(m, FREE_GEOMETRY if moving else FIXED, specular=0.15, ambient=0.25))
-        if len(frame.cylinders):
-            poly = _points(frame.points, {"radius": radius})
-            poly.GetPointData().SetActiveScalars("radius")
-            poly.SetLines(_cells(frame.cylinders))
-            tube = vtkTubeFilter()
-            tube.SetInputData(poly)
-            tube.SetVaryRadiusToVaryRadiusByAbsoluteScalar()
-            tube.SetNumberOfSides(12)
-            tube.CappingOn()
-            m = vtkPolyDataMapper()
-            m.SetInputConnection(tube.GetOutputPort())
-            m.ScalarVisibilityOff()
-            moving = not fixed[frame.cylinders].all()
-            out.append(_actor(m, FREE_GEOMETRY if moving else FIXED, specular=0.15, ambient=0.25))
+        # faces and cylinders: fixed ones grey, moving ones (a model, a blanket) tan
+        for colour, still in ((FIXED, True), (FREE_GEOMETRY, False)):
+            for cells, make in ((frame.faces, _faces_mapper), (frame.cylinders, _tubes_mapper)):
+                part = cells[fixed[cells].all(axis=1) == still] if len(cells) else cells
+                if len(part):
+                    out.append(_actor(make(frame, part), colour, specular=0.15, ambient=0.25))
         if o["binders"] and len(frame.binders):
             poly = _points(frame.points)
             poly.SetLines(_cells(frame.binders))
