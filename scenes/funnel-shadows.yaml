@@ -16,13 +16,13 @@ integrator: {step: fixed, dt: 5.0e-4}
 
 materials:
   water: {radius: 0.02, density: 1000, viscosity: 0.1}
-  glass: {radius: 0.01, density: 2500, viscosity: 0.1}
+  glass: {radius: 0.02, density: 2500, viscosity: 0.1}   # a wall 2 cm thick: its shadows show
 
 nodes:
-  - name: funnel            # neck radius 9 cm (4.5 particle diameters), mouth 30 cm, 30 cm tall
+  - name: funnel            # neck radius 10 cm (6 cm free for a particle's centre), mouth 30 cm, 30 cm tall
     kind: funnel
     material: glass
-    bottom_radius: 0.09
+    bottom_radius: 0.1
     top_radius: 0.3
     height: 0.3
     spacing: 0.04

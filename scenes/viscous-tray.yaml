@@ -1,11 +1,13 @@
 # The paper's Fig. 26, a viscosity test: a 5 x 5 emitter pours 2,500 particles of a viscous
-# fluid (5 N s/m) into a tray of faces. The viscous fluid heaps under the nozzle and creeps
-# outwards to the walls; with a thin fluid (viscosity 0.1) the same pour splashes and spreads
-# about twice as far in the same time (tests/test_gallery_structures.py runs both). Nothing
-# leaves the tray. Full run (120 frames, 6 s): about 65 s on 2 cores.
+# fluid (5 N s/m) into a tray of faces, where it spreads over the floor and piles up into a
+# mound, 0.21 m high under the nozzle and 0.13 m at the walls after 6 s. A thin fluid
+# (viscosity 0.1) poured the same way splashes and runs out faster: after 0.8 s the median
+# distance of the fluid on the floor from the nozzle's axis is 0.36 m against 0.21 m
+# (tests/test_gallery_structures.py runs both). Nothing leaves the tray.
+# Full run (120 frames, 6 s): about 50 s on 2 cores.
 scene:
   name: viscous-tray
-  description: A 5 x 5 emitter pours 2,500 particles of a viscous fluid into a tray, where it heaps and creeps out.
+  description: A 5 x 5 emitter pours 2,500 particles of a viscous fluid into a tray, a viscosity test.
   seed: 26
 
 time:

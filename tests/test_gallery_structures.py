@@ -102,7 +102,7 @@ def test_funnel_passes_every_particle_through_its_neck_on_time():
     sim = build("funnel-shadows")
     water = ids_of(sim, "/water")
     assert len(water) == 200                         # the paper's "approximately 200 particles"
-    z0, z1, r0, r1 = 0.35, 0.65, 0.09, 0.3           # the funnel: neck and mouth
+    z0, z1, r0, r1 = 0.35, 0.65, 0.1, 0.3            # the funnel: neck and mouth
 
     def sample(sim):
         p = sim.state.position[sim.state.rows(water)]
@@ -122,13 +122,13 @@ def test_funnel_passes_every_particle_through_its_neck_on_time():
     assert abs(first - np.sqrt(2 * (0.81 - z0) / G)) < 0.01
     # the last one no sooner than the top layer (z = 1.09) could fall there, and no later than the
     # lowest layer's arrival plus Torricelli's time to drain the funnel from rest
-    # (discharge coefficient 0.6, the neck less a contact distance, packing 0.6)
+    # (discharge coefficient 0.6, the neck less a contact distance 0.04 m, packing 0.6)
     vol = 200 * 4 / 3 * np.pi * 0.02 ** 3 / 0.6
     u = np.linspace(0, 1, 20001)
     radius = lambda h: r0 + h * (r1 - r0) / (z1 - z0)
     h0 = u[np.searchsorted(np.cumsum(np.pi * radius(u * 0.3) ** 2) * 0.3 / len(u), vol)] * 0.3
     w = np.linspace(0, np.sqrt(h0), 20001)              # h = w^2 takes the 1/sqrt(h) away
-    drain = np.trapezoid(2 * np.pi * radius(w ** 2) ** 2, w) / (0.6 * np.pi * (r0 - 0.03) ** 2 * np.sqrt(2 * G))
+    drain = np.trapezoid(2 * np.pi * radius(w ** 2) ** 2, w) / (0.6 * np.pi * (r0 - 0.04) ** 2 * np.sqrt(2 * G))
     assert np.sqrt(2 * (1.09 - z0) / G) < last < first + drain
     end = sim.state.position[sim.state.rows(water)]
     assert np.all((np.abs(end[:, :2]) < 0.4).all(axis=1) & (end[:, 2] > 0) & (end[:, 2] < 0.15))  # all in the tray
