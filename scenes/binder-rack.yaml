@@ -13,7 +13,7 @@
 #   curtain-dense   next-neighbour binders too, c = 0   stiffer, and keeps bouncing
 # Counts: 5 x 21 + 3 x 102 rope and curtain particles + 32 rail vertices = 443; cylinders
 # 5 x 20 + 3 x 261 = 883; binders 4 x 20 + 39 (rope-braced) + 2 x 341 + 499 (curtain-dense) = 1,300.
-# Full run (80 frames, 4 s): about 25 s on 2 cores.
+# Full run (80 frames, 4 s): 9 s on 2 cores.
 scene:
   name: binder-rack
   description: Ropes and curtains hung from a rail, each node's binders with their own rest length, stiffness and damping.

@@ -5,7 +5,7 @@
 # slide along their rails), and its lower end is open. The stream (a 3 x 3 emitter from 0.4 to
 # 1.2 s) sags the blanket into a pocket that holds the water; when the stream stops, the blanket
 # springs back, tips the water over its open end into the drain below, and returns to its
-# unloaded shape. Full run (70 frames, 3.5 s): about 60 s on 2 cores.
+# unloaded shape. Full run (70 frames, 3.5 s): 13 s on 2 cores.
 scene:
   name: blanket-catch
   description: A stream caught by a blanket of cylinders, particles and faces, which sags, holds it and springs back.

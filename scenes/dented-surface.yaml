@@ -3,7 +3,7 @@
 # held at its four edges by fixed rails (closed boxes of faces around its edge particles; the
 # edges may slide along them). From 0.4 s to 1.5 s a tetrahedron emitter drops clusters of ten
 # particles, turned at random about its axis, onto the middle: the surface dents under them
-# and holds them, and the rails carry their weight. Full run (50 frames, 2.5 s): about 30 s on 2 cores.
+# and holds them, and the rails carry their weight. Full run (50 frames, 2.5 s): 16 s on 2 cores.
 scene:
   name: dented-surface
   description: Tetrahedral clusters rain onto a deformable surface of faces on bound particles, which dents under them.

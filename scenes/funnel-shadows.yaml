@@ -2,7 +2,7 @@
 # block) fall into a funnel of faces and pour through its neck into a tray. Every push of the
 # funnel on a particle is a shadow particle at the closest point of a face (render with
 # `fisxkit render out/funnel-shadows --shadows` to see them in blue). Full run (40 frames,
-# 2 s): about 15 s on 2 cores.
+# 2 s): 5 s on 2 cores.
 scene:
   name: funnel-shadows
   description: About 200 particles pour through a funnel of faces, meeting it through shadow particles.

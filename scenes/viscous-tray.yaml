@@ -4,7 +4,7 @@
 # (viscosity 0.1) poured the same way splashes and runs out faster: after 0.8 s the median
 # distance of the fluid on the floor from the nozzle's axis is 0.36 m against 0.21 m
 # (tests/test_gallery_structures.py runs both). Nothing leaves the tray.
-# Full run (120 frames, 6 s): about 50 s on 2 cores.
+# Full run (120 frames, 6 s): 55 s on 2 cores.
 scene:
   name: viscous-tray
   description: A 5 x 5 emitter pours 2,500 particles of a viscous fluid into a tray, a viscosity test.
