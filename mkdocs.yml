@@ -11,6 +11,7 @@ nav:
   - Physics: physics.md
   - Architecture: architecture.md
   - Performance: performance.md
+  - Validation: validation.md
   - Accuracy: accuracy.md
   - Stability: stability.md
   - Rendering: rendering.md
