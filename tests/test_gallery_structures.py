@@ -82,7 +82,7 @@ def test_blanket_sags_under_the_stream_holds_it_and_springs_back():
         return (s.position[s.rows([centre])[0], 2], np.nanmin(gap) if np.isfinite(gap).any() else np.inf,
                 sim.ctx.ledger["emitted"], sim.ctx.ledger["removed"])
 
-    t, v = record(sim, 60, 10, sample)  # 3 s: the whole story
+    t, v = record(sim, 60, 20, sample)  # 3 s, the whole story, every 10 ms
     height, gap, emitted, removed = (np.array(x) for x in zip(*v))
     before = window(t, height, 0.2, 0.6).mean()     # settled under its own weight, before the water lands
     loaded = window(t, height, 1.3, 1.6).mean()     # the stream has stopped; the pocket is full
@@ -189,7 +189,7 @@ def test_surface_dents_under_the_clusters_and_holds_them():
         return (verts[ring, 2].mean() - verts[centre, 2], np.nanmin(gap) if water.any() else np.inf,
                 np.hypot(*verts[lowest, :2]), reaction, carried)
 
-    t, v = record(sim, 50, 10, sample)               # the whole scene, 2.5 s
+    t, v = record(sim, 50, 20, sample)               # the whole scene, 2.5 s, every 10 ms
     dent, gap, lowest_r, reaction, carried = (np.array(x) for x in zip(*v))
     assert sim.ctx.ledger["emitted"] == 10 * 14 and sim.ctx.ledger["removed"] == 0  # 14 clusters of 10
     unloaded = window(t, dent, 0.2, 0.7).mean()      # its own weight's bowl, before the first cluster lands
