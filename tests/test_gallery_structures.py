@@ -192,7 +192,7 @@ def test_surface_dents_under_the_clusters_and_holds_them():
     t, v = record(sim, 50, 20, sample)               # the whole scene, 2.5 s, every 10 ms
     dent, gap, lowest_r, reaction, carried = (np.array(x) for x in zip(*v))
     assert sim.ctx.ledger["emitted"] == 10 * 14 and sim.ctx.ledger["removed"] == 0  # 14 clusters of 10
-    unloaded = window(t, dent, 0.2, 0.7).mean()      # its own weight's bowl, before the first cluster lands
+    unloaded = window(t, dent, 0.2, 0.6).mean()      # its own weight's bowl, before the first cluster lands (0.67 s)
     loaded = window(t, dent, 1.9, 2.5).mean()        # all landed
     assert loaded > unloaded + 0.1                   # a dent 10 cm deeper under the clusters
     assert np.all(lowest_r[t > 1.9] < 0.1)           # right under the emitter
