@@ -9,8 +9,8 @@ Each case is a module of this package with
   reference value cited, the measured error, the run time, where the model stops being valid).
 
 ``quick`` runs a shortened version (coarser resolution, fewer frames) that the test suite uses;
-the full run is what docs/validation.md reports. The calibrated forward maps that material
-presets use (physical units -> model parameters) live in :mod:`fisxkit.validation.calibration`.
+the full run is what docs/validation.md reports. Material presets and values in physical units
+are converted by the cases' maps in :mod:`fisxkit.validation.calibration`.
 """
 from __future__ import annotations
 
@@ -71,4 +71,5 @@ def markdown(results, quick) -> str:
              f"`fisxkit report validation{' --quick' if quick else ''}` (regenerate with `--out docs/validation`).", "",
              "| case | within its stated error | run time (s) |", "|---|---|---|"]
     lines += [f"| {r.case} | {'yes' if r.passed else 'no'} | {r.seconds:.0f} |" for r in results]
-    return "\n".join(lines + [""] + [r.markdown for r in results]) + "\n"
+    sections = [f"{r.markdown.rstrip()}\n\n![{r.case}]({r.case}.png)\n" for r in results]
+    return "\n".join(lines + [""] + sections) + "\n"
