@@ -5,10 +5,13 @@ its tests once per backend: ``scene()`` then gives every scene without a ``backe
 that backend (``multi-scope`` cut into 2 x 2 x 2 tiles, so even small scenes have halos)."""
 import re
 import textwrap
+from pathlib import Path
 
 import pytest
 
 from fisxkit.simulation import from_text
+
+ROOT = Path(__file__).resolve().parents[1]
 
 BACKENDS = {"single-scope": "{type: single-scope}", "multi-scope": "{type: multi-scope, tiles: [2, 2, 2]}"}
 _current = {"backend": None}
@@ -26,6 +29,15 @@ dynamics: {gravity: {}}
 
 # every kind of dynamic at once (fluid, heat, faces, cylinders and their pairs, binders, an
 # emitter and a sink): the decomposition tests run it on every backend and rank count
+def bundled(name, *changes):
+    """The shipped scene ``scenes/NAME.yaml``, each (old, new) text replaced (old must occur once)."""
+    text = (ROOT / "scenes" / f"{name}.yaml").read_text()
+    for old, new in changes:
+        assert text.count(old) == 1, old
+        text = text.replace(old, new)
+    return from_text(text, f"scenes/{name}.yaml")
+
+
 def crossing_rods(dt, backend=""):
     """Two rods (one cylinder each) crossing at right angles, approaching head-on at 2 m/s."""
     return textwrap.dedent(f"""

@@ -3,24 +3,11 @@ figures show, in numbers: the model crosses its particle field intact, the field
 momentum it loses (exactly, with the thrust's impulse where there is one), no field particle
 passes through its faces; a thrust map turns it; two models exchange momentum; a high-energy
 impact scatters the field and stays finite. Runs are shortened where the scene's own is long."""
-from pathlib import Path
 
 import numpy as np
 import pytest
-
-import fisxkit
+from conftest import bundled
 from fisxkit_plugins.kernels.stock import winged
-
-SCENES = Path(__file__).resolve().parents[1] / "scenes"
-
-
-def build(name, *changes):
-    """The scene ``scenes/NAME.yaml``, with each (old, new) text replaced (old must occur once)."""
-    text = (SCENES / f"{name}.yaml").read_text()
-    for old, new in changes:
-        assert text.count(old) == 1, old
-        text = text.replace(old, new)
-    return fisxkit.load_scene(text)
 
 
 def rows(sim, path):
@@ -131,7 +118,7 @@ def test_face_distance_is_the_distance_to_the_nearest_point_of_the_triangle():
 
 def test_fig4_the_model_crosses_the_field_of_2048_particles():
     """Fig. 4: the model coasts through the floating field; what it loses the field gains."""
-    sim = build("winged-field")
+    sim = bundled("winged-field")
     field, model = rows(sim, "/field"), rows(sim, "/pegasus")
     assert field.sum() == 2048 and model.sum() == 169
     hull0, p0 = sim.state.position[model].copy(), momentum(sim, model)
@@ -152,7 +139,7 @@ def test_fig4_the_model_crosses_the_field_of_2048_particles():
 def test_fig17_the_thrust_map_turns_the_model_towards_its_weaker_wing():
     """Fig. 17: thrust shared by the `temperature` field (right wing 1.35, left 0.65, the rest 1)
     along the nose, turning with the body; lift cancels the weight."""
-    sim = build("winged-flyover")
+    sim = bundled("winged-flyover")
     s = sim.state
     model = rows(sim, "/pegasus")
     thrust, lift = sim.controller_list[2:4]
@@ -179,7 +166,7 @@ def test_fig17_the_thrust_map_turns_the_model_towards_its_weaker_wing():
     assert np.allclose(momentum(sim, model), expected, rtol=0, atol=1e-12 * mass)
     assert abs(lift.delivered[2] + mass * g[2] * s.time) < 1e-9  # lift = weight: level flight
 
-    equal = build("winged-flyover", ("distribute: temperature   # the thrust map", "distribute: equal"))
+    equal = bundled("winged-flyover", ("distribute: temperature   # the thrust map", "distribute: equal"))
     equal.run(5)
     Le = angular_momentum(equal, rows(equal, "/pegasus"))
     assert np.abs(Le).max() < 1e-9 * L[2]  # an equal split: no turn
@@ -193,7 +180,7 @@ def winged_edges(positions, faces):
 def test_fig27_two_models_of_binders_and_cylinders_exchange_momentum():
     """Fig. 27: two wireframe models (the winged model's vertices, its edges as cylinders, held by
     binders) meet wing to wing; no gravity, so momentum is the collision's alone."""
-    sim = build("winged-collision")
+    sim = bundled("winged-collision")
     s = sim.state
     a, b = rows(sim, "/pegasus-a"), rows(sim, "/pegasus-b")
     ref = winged({"length": 1.0, "spacing": 0.08}, {"radius": 0.04}, None)
@@ -221,7 +208,7 @@ def test_fig27_two_models_of_binders_and_cylinders_exchange_momentum():
 def test_fig30_the_thrust_drives_the_model_into_a_field_of_4129_particles():
     """Fig. 30: 4,129 particles in all; the field's gain plus the model's change is exactly the
     thrust's impulse."""
-    sim = build("winged-propelled")
+    sim = bundled("winged-propelled")
     s = sim.state
     field, model = rows(sim, "/field"), rows(sim, "/pegasus")
     assert s.n == 4129 and model.sum() == 169
@@ -242,7 +229,7 @@ def test_fig30_the_thrust_drives_the_model_into_a_field_of_4129_particles():
 
 def test_fig31_a_high_energy_impact_scatters_the_field_and_stays_finite():
     """Fig. 31: the model strikes a dense block at 30 m/s (about 25 times the energy of Fig. 4)."""
-    sim = build("winged-impact")
+    sim = bundled("winged-impact")
     s = sim.state
     field, model = rows(sim, "/field"), rows(sim, "/pegasus")
     e0, p0, hull0 = sim.kinetic_energy(), sim.momentum(), s.position[model].copy()

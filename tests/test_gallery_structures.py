@@ -5,24 +5,11 @@ the clock that free fall and orifice flow predict; a viscous fluid spreads more 
 thin one, all of it kept in the tray; a surface dents under tetrahedral clusters, holds them
 and hands their weight to its rails; per-node binder settings stretch and ring as the spring
 law says. Runs are shortened where the scene's own is long."""
-from pathlib import Path
 
 import numpy as np
+from conftest import bundled
 
-import fisxkit
-
-SCENES = Path(__file__).resolve().parents[1] / "scenes"
 G = 9.81
-
-
-def build(name, *changes):
-    """The scene ``scenes/NAME.yaml``, with each (old, new) text replaced (old must occur once)."""
-    text = (SCENES / f"{name}.yaml").read_text()
-    for old, new in changes:
-        assert text.count(old) == 1, old
-        text = text.replace(old, new)
-    return fisxkit.load_scene(text)
-
 
 def ids_of(sim, path):
     s = sim.state
@@ -60,7 +47,7 @@ def surface_height(verts, faces, points):
 # Fig. 1 -------------------------------------------------------------------------------------
 
 def test_blanket_sags_under_the_stream_holds_it_and_springs_back():
-    sim = build("blanket-catch")
+    sim = bundled("blanket-catch")
     s = sim.state
     blanket = ids_of(sim, "/rig/blanket")
     faces = s.tables["faces"]
@@ -99,7 +86,7 @@ def test_blanket_sags_under_the_stream_holds_it_and_springs_back():
 # Fig. 25 ------------------------------------------------------------------------------------
 
 def test_funnel_passes_every_particle_through_its_neck_on_time():
-    sim = build("funnel-shadows")
+    sim = bundled("funnel-shadows")
     water = ids_of(sim, "/water")
     assert len(water) == 200                         # the paper's "approximately 200 particles"
     z0, z1, r0, r1 = 0.35, 0.65, 0.1, 0.3            # the funnel: neck and mouth
@@ -144,8 +131,8 @@ def floor_spread(sim):
 
 
 def test_viscous_fluid_spreads_slower_and_stays_in_the_tray():
-    thick = build("viscous-tray")
-    thin = build("viscous-tray", ("fluid: {radius: 0.02, density: 1000, viscosity: 5.0}",
+    thick = bundled("viscous-tray")
+    thin = bundled("viscous-tray", ("fluid: {radius: 0.02, density: 1000, viscosity: 5.0}",
                                   "fluid: {radius: 0.02, density: 1000, viscosity: 0.1}"))
     spread = {}
     for name, sim in (("thick", thick), ("thin", thin)):
@@ -165,7 +152,7 @@ def test_viscous_fluid_spreads_slower_and_stays_in_the_tray():
 # Fig. 28 ------------------------------------------------------------------------------------
 
 def test_surface_dents_under_the_clusters_and_holds_them():
-    sim = build("dented-surface")
+    sim = bundled("dented-surface")
     s = sim.state
     node = sim.model.node_paths.index("/frame/surface")
     surface = ids_of(sim, "/frame/surface")
@@ -242,7 +229,7 @@ def fit_mode(t, y, sigma, omega):
 
 
 def test_custom_binders_stretch_and_ring_as_the_spring_law_says():
-    sim = build("binder-rack")
+    sim = bundled("binder-rack")
     s = sim.state
     assert (s.n, len(s.tables["cylinders"]["a"]), len(s.tables["binders"]["a"])) == (443, 883, 1300)
     b = s.tables["binders"]

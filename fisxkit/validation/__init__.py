@@ -39,6 +39,15 @@ class Result:
     seconds: float = 0.0
 
 
+def write_csv(path, rows, columns) -> None:
+    """``rows`` (dicts) as a CSV of ``columns``, in that order (other keys left out)."""
+    import csv
+    with open(path, "w", newline="") as fh:
+        w = csv.DictWriter(fh, columns, extrasaction="ignore")
+        w.writeheader()
+        w.writerows(rows)
+
+
 def available() -> list:
     """Cases whose module is present (a case under construction is not listed)."""
     return [name for name, mod in CASES.items() if importlib.util.find_spec(mod) is not None]

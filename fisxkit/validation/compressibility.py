@@ -29,15 +29,13 @@ where). An analytic reference (Hooke's law for the contact springs; no tabulated
 """
 from __future__ import annotations
 
-import csv
-import math
 import re
 import time
 from pathlib import Path
 
 import numpy as np
 
-from . import Result
+from . import Result, write_csv
 
 TITLE = "Compressibility: a resting column under gravity against the springs' linear pressure law"
 
@@ -163,10 +161,7 @@ def run(out: Path, quick: bool) -> Result:
     out.mkdir(parents=True, exist_ok=True)
     rows = [measure(s) for s in (QUICK if quick else FULL)]
     plain = [{k: row[k] for k in COLUMNS} for row in rows]
-    with open(out / "compressibility.csv", "w", newline="") as fh:
-        w = csv.DictWriter(fh, COLUMNS)
-        w.writeheader()
-        w.writerows(plain)
+    write_csv(out / "compressibility.csv", plain, COLUMNS)
     _plot(out / "compressibility.png", rows)
     holding = [r for r in rows if r["holds"]]
     worst = max((abs(r["error"]) for r in holding), default=float("nan"))

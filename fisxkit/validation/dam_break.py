@@ -50,7 +50,6 @@ H is the top of the particles touching the left wall (centres within a diameter 
 from __future__ import annotations
 
 import copy
-import csv
 import math
 import time
 from pathlib import Path
@@ -58,7 +57,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from . import SCENES, Result
+from . import SCENES, Result, write_csv
 
 TITLE = "Dam break: a collapsing water column (n^2 = 2) against Martin & Moyce (1952)"
 DATA = Path(__file__).parent / "data" / "dam-break.csv"
@@ -368,10 +367,7 @@ def run(out: Path, quick: bool) -> Result:
     summary = {key: ensemble(rs, ref) for key, rs in groups.items()}
     rows = [{"n": r["n"], "across": round(r["across"], 2), "seed": r["seed"], "restitution": r["restitution"],
              **{k: s[k] for k in COLUMNS[4:]}} for r in runs for s in r["series"]]
-    with open(out / "dam-break.csv", "w", newline="") as fh:
-        w = csv.DictWriter(fh, COLUMNS)
-        w.writeheader()
-        w.writerows(rows)
+    write_csv(out / "dam-break.csv", rows, COLUMNS)
     main = [summary[(n, RESTITUTION)] for n in (QUICK if quick else FULL)]
     extra = [summary[(SENSITIVITY_N, e)] for e in SENSITIVITY] if not quick else []
     shots = next(r["snapshots"] for r in runs if r["snapshots"])

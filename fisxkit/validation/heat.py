@@ -34,7 +34,6 @@ particles per plane for its centre to see the bulk.
 from __future__ import annotations
 
 import copy
-import csv
 import math
 import time
 from pathlib import Path
@@ -42,7 +41,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from . import SCENES, Result
+from . import SCENES, Result, write_csv
 
 TITLE = "Heat: conduction in a bar of particles against the erfc solution"
 T0, T1 = 300.0, 400.0  # K
@@ -369,10 +368,7 @@ def run(out: Path, quick: bool) -> Result:
         row["error_l8"], row["error_l12"], row["error_l16"] = row["error_at_lengths"]
         rows.append(row)
     plain = [{k: row[k] for k in COLUMNS} for row in rows]
-    with open(out / "heat.csv", "w", newline="") as fh:
-        w = csv.DictWriter(fh, COLUMNS)
-        w.writeheader()
-        w.writerows(plain)
+    write_csv(out / "heat.csv", plain, COLUMNS)
     _plot(out / "heat.png", rows)
     valid = [r for r in rows if r["in_valid"]]
     summary = {

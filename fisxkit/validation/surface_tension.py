@@ -33,7 +33,6 @@ show.
 from __future__ import annotations
 
 import copy
-import csv
 import math
 import time
 from pathlib import Path
@@ -41,7 +40,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from . import SCENES, Result
+from . import SCENES, Result, write_csv
 
 TITLE = "Surface tension: a droplet's mode-2 oscillation against Rayleigh's frequency"
 
@@ -374,10 +373,7 @@ def run(out: Path, quick: bool) -> Result:
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     rows = [measure(s) for s in (QUICK if quick else FULL)]
-    with open(out / "surface-tension.csv", "w", newline="") as fh:
-        w = csv.DictWriter(fh, COLUMNS)
-        w.writeheader()
-        w.writerows({k: r[k] for k in COLUMNS} for r in rows)
+    write_csv(out / "surface-tension.csv", rows, COLUMNS)
     _plot(out / "surface-tension.png", rows)
     valid = [r for r in rows if r["in_valid"]]
     worst = max(abs(r["error"]) for r in valid)

@@ -48,7 +48,6 @@ the shear rate), and mu = T / (4 pi B Z) with T the mean of the torques the two 
 """
 from __future__ import annotations
 
-import csv
 import math
 import re
 import time
@@ -56,7 +55,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import Result
+from . import Result, write_csv
 
 TITLE = "Viscosity: Couette flow between rotating cylinders against the analytic profile"
 
@@ -358,10 +357,7 @@ def run(out: Path, quick: bool) -> Result:
     out.mkdir(parents=True, exist_ok=True)
     rows = [measure(s) for s in (QUICK if quick else FULL)]
     plain = [{k: row[k] for k in COLUMNS} for row in rows]
-    with open(out / "viscosity.csv", "w", newline="") as fh:
-        w = csv.DictWriter(fh, COLUMNS)
-        w.writeheader()
-        w.writerows(plain)
+    write_csv(out / "viscosity.csv", plain, COLUMNS)
     _plot(out / "viscosity.png", rows)
     valid = [r for r in rows if r["in_valid"]]
     summary = {
