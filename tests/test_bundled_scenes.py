@@ -35,7 +35,8 @@ def test_a_bundled_scene_runs_by_name_from_any_folder(tmp_path):
     assert (tmp_path / "out" / "oscillator" / "frames" / "frame_00002.vtp").exists()
     r = fisxkit("validate", "osillator", cwd=tmp_path)
     assert r.returncode == 2
-    assert "osillator: no such scene file, and no bundled scene of that name; bundled: bounce," in r.stderr
+    names = ", ".join(sorted(p.stem for p in (ROOT / "scenes").glob("*.yaml")))
+    assert f"osillator: no such scene file, and no bundled scene of that name; bundled: {names}" in r.stderr
     assert "did you mean 'oscillator'?" in r.stderr
     r = fisxkit("validate", "missing.yaml", cwd=tmp_path)  # a file name is a file name
     assert r.returncode == 2 and "missing.yaml" in r.stderr and "bundled" not in r.stderr
