@@ -4,8 +4,9 @@
 # a random angle about the axis (a round stem), faster and faster (3.5 to 5 m/s over 0.7 s).
 # The head slows under gravity while the stem behind it still rises, so the arriving fluid
 # spreads sideways into a cap twice as wide as the stem; when the nozzle stops (0.7 s, 3,200
-# particles) the cap falls as an umbrella around the stem. The full run (1.5 s) takes about
-# 25 s on this project's 2 cores.
+# particles) the cap falls as an umbrella around the stem. The full run (1.5 s) takes 22 s on
+# this project's 2 cores with one thread (two threads, on cores shared with other work, were
+# more than 5 times slower; on cores of your own, drop `threads: 1`).
 scene:
   name: mushroom-jet
   description: A water jet shot upward on multi-scope mushrooms under gravity into a cap wider than its stem.
@@ -17,7 +18,7 @@ time:
 
 integrator: {step: fixed, dt: 5.0e-4}
 
-backend: {type: multi-scope}
+backend: {type: multi-scope, threads: 1}
 
 materials:
   water: {radius: 0.025, density: 1000, viscosity: 0.05}

@@ -3,7 +3,9 @@
 # the terrain drawn as its faces). The terrain is MATLAB's peaks turned upside down (height
 # -1.5 m): three basins, the deepest 1.5 m, and two hills 1.2 and 0.6 m high, over a plain,
 # inside a tray. A slab of fluid is dropped over the hills; it runs off them and pools in the
-# basins. The full run (2.5 s) takes about 60 s on this project's 2 cores.
+# basins. The full run (2.5 s) takes 61 s on this project's 2 cores with one thread: they are
+# shared with other work, and two threads, waiting on each other at every parallel region,
+# took 351 s. On cores of your own, drop `threads: 1` to run the tiles in parallel.
 scene:
   name: terrain-pools
   description: 4,500 fluid particles on multi-scope run off the hills of an inverted peaks terrain into its three basins.
@@ -15,7 +17,7 @@ time:
 
 integrator: {step: fixed, dt: 1.0e-3}
 
-backend: {type: multi-scope}
+backend: {type: multi-scope, threads: 1}
 
 materials:
   water: {radius: 0.04, density: 1000, viscosity: 0.2}

@@ -7,8 +7,8 @@
 # holds while the jet heats it; once the wax in front of the hole has passed the transition the
 # jet pushes it through and follows it. With the heat exchange off the wall stays cold and
 # holds (tests/test_gallery_fluids.py). Zero gravity: a free wall under gravity would slump,
-# since viscosity slows flow but bears no load. The full run (2 s) takes about 30 s on this
-# project's 2 cores.
+# since viscosity slows flow but bears no load. The full run (2 s) takes 17 s on this project's
+# 2 cores.
 scene:
   name: wall-penetration
   description: A hot jet melts its way through a wall of free particles that viscosity holds together while cold.

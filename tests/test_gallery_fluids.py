@@ -1,26 +1,11 @@
 """The paper's fluid gallery figures, each shipped scene run (shortened) and held to what its
 figure shows, in numbers: Fig. 32 (scenes/terrain-pools.yaml), Fig. 33 (mushroom-jet) and
 Fig. 35 (wall-penetration)."""
-from pathlib import Path
-
 import numpy as np
 import pytest
-import yaml
+from conftest import bundled
 
-import fisxkit
-
-SCENES = Path(__file__).resolve().parents[1] / "scenes"
-
-
-def scene(name, backend=None, **materials):
-    """The shipped scene as a mapping; ``backend`` replaces its backend section, ``materials``
-    updates materials' keys (``wax={"conductance": 0.0}``)."""
-    d = yaml.safe_load((SCENES / f"{name}.yaml").read_text())
-    if backend:
-        d["backend"] = {"type": backend}
-    for m, values in materials.items():
-        d["materials"][m].update(values)
-    return d
+SINGLE = ("backend: {type: multi-scope, threads: 1}", "backend: {type: single-scope, threads: 1}")
 
 
 def by_id(state, rows):
@@ -34,7 +19,7 @@ def by_id(state, rows):
 
 def mesh_height(vertices, x, y):
     """Height of the terrain's faces (33 x 33 grid, x fastest, cells split along a-c) at x, y."""
-    n = int(round(np.sqrt(len(vertices))))
+    n = round(np.sqrt(len(vertices)))
     v = vertices[np.lexsort((vertices[:, 0], vertices[:, 1]))]
     h, lo, hi = v[:, 2].reshape(n, n), v[0, 0], v[-1, 0]
     fx, fy = (x - lo) / (hi - lo) * (n - 1), (y - lo) / (hi - lo) * (n - 1)
@@ -46,8 +31,7 @@ def mesh_height(vertices, x, y):
 
 @pytest.fixture(scope="module")
 def terrain():
-    multi = fisxkit.load_scene(scene("terrain-pools"))
-    single = fisxkit.load_scene(scene("terrain-pools", backend="single-scope"))
+    multi, single = bundled("terrain-pools"), bundled("terrain-pools", SINGLE)
     s = multi.state
     fluid = s.node == 2
     ground = s.position[s.node == 0].copy()
@@ -91,7 +75,7 @@ def test_terrain_pools_keeps_its_fluid_above_the_faces_and_fills_the_basins(terr
 # -- Fig. 33: a jet mushrooming under gravity -------------------------------------------------
 
 def test_mushroom_jet_spreads_into_a_cap_wider_than_its_stem():
-    sim = fisxkit.load_scene(scene("mushroom-jet"))
+    sim = bundled("mushroom-jet")
     assert sim.config.backend["type"] == "multi-scope"
     sim.run(14)  # 0.7 s: the nozzle has just shot its last particles
     s = sim.state
@@ -125,7 +109,7 @@ def through(sim):
 
 
 def test_hot_jet_breaches_the_wall_only_after_heating_it_past_the_transition():
-    hot = fisxkit.load_scene(scene("wall-penetration"))
+    hot = bundled("wall-penetration")
     s = hot.state
     wall = s.node == 0
     assert wall.sum() == 2184 and not s.fixed[wall].any()  # a wall of free particles
@@ -144,7 +128,8 @@ def test_hot_jet_breaches_the_wall_only_after_heating_it_past_the_transition():
     assert np.median(s.viscosity[mine]) < 1.0  # and thinned from 500 N s/m
 
     # control: the same jet with heat exchange off never gets through; the cold wall holds
-    cold = fisxkit.load_scene(scene("wall-penetration", melt={"conductance": 0.0}, wax={"conductance": 0.0}))
+    off = ("conductance: 4.0}", "conductance: 0.0}"), ("conductance: 0.25}", "conductance: 0.0}")
+    cold = bundled("wall-penetration", *off)
     c = cold.state
     start = by_id(c, c.node == 0)["position"]
     cold.run(frames + 5)  # 0.2 s past the hot run's breach
