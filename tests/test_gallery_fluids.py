@@ -138,4 +138,4 @@ def test_hot_jet_breaches_the_wall_only_after_heating_it_past_the_transition():
     assert len(wall["position"]) == 2184
     assert np.all(wall["temperature"] == 280.0) and np.all(wall["viscosity"] == 500.0)
     assert np.all(wall["position"][:, 0] < PLATE_X)  # nothing of the wall pushed through the hole
-    assert np.abs(wall["position"] - start).max() < 0.2  # it creeps, a few centimetres
+    assert np.abs(wall["position"] - start).max() < 0.2  # it creeps (11 cm at most)
