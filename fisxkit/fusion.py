@@ -178,6 +178,8 @@ def plan(model, state) -> Plan:
             kind = "cylinder_pairs" if spec.name == "cylinder-cylinder" else spec.table
             shadows.setdefault(spec.phase, {})[kind] = index
             continue
+        if spec.form == "pair" and not spec.between_particles and not spec.shadows:
+            raise PluginError(f"{who(spec)}: between_particles=False needs shadows=True (it would act nowhere)")
         columns = state.tables.get(spec.table, {}) if spec.form == "bond" else {}
         for number, stage in enumerate(spec.all_stages()):
             args = kernel_args(spec, module, stage.function)

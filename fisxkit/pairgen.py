@@ -59,6 +59,7 @@ class _Phase:
         self.sorted = [f"s_{f}" for f in gathered]
         self.kinds = plan.shadows.get(phase, {})
         self.sterms = [t for t in terms if t.bound.spec.shadows]
+        self.pterms = [t for t in terms if t.bound.spec.between_particles]  # wall laws act through shadows only
         self.params = list(dict.fromkeys([f"P{t.index}" for t in terms] + [f"P{i}" for i in self.kinds.values()]))
         shadow = ["rank", "sh2"] if self.kinds else []  # sh2: squared reach of the shadow dynamics
         if "faces" in self.kinds:
@@ -192,13 +193,13 @@ def _scope_source(w, plan, phase, ph, listed):
         w(dd, "in_ = (d2 < rc2) & ((node_i_ == s_node[j]) | ((geom_i_ | (s_geom_node[j] >= 0)) == False))")
     else:
         w(dd, "in_ = d2 < rc2")
-    if not all(speculative(t) for t in ph.terms):
+    if not all(speculative(t) for t in ph.pterms):
         w(dd, "if not in_:")
         w(dd + 1, "continue")
     emit_pair_geometry(w, dd, ph.need, "j", "id_i_ < s_id[j]", selects=True)
     for line in j_lines:
         w(dd, line)
-    emit_terms(w, dd, ph.terms, ph.outputs, side, guard=True, mask="in_")
+    emit_terms(w, dd, ph.pterms, ph.outputs, side, guard=True, mask="in_")
     for o in ph.outputs:
         for comp in components(o.shape):
             w(dd, f"a_{o.name}{comp} += p_{o.name}{comp}")

@@ -126,6 +126,7 @@ class DynamicSpec(PluginSpec):
     component: tuple = ()  # node-level parameters (under the key ``table``) that build the table
     advances: tuple = ()  # fields its kernel's advance() updates after each step (temperature)
     shadows: bool = False  # a pair dynamic that also acts between particles and shadow particles
+    between_particles: bool = True  # False: acts only through shadows (a wall law: wall-friction)
 
     def all_stages(self) -> tuple:
         if self.form != "pair":

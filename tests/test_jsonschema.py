@@ -32,7 +32,8 @@ integrator: {method: velocity-verlet, step: cfl, dt: 1.0e-3, safety: 0.3, criter
              max_move: 1.5}
 backend: {type: multi-scope, tiles: [2, 2, 1], threads: 1, cache_bytes: 4096}
 materials:
-  w: {radius: 0.05, density: 1000, viscosity: 0.4, temperature: 300, heat_capacity: 2.0, conductance: 1.5}
+  w: {radius: 0.05, density: 1000, viscosity: 0.4, temperature: 300, heat_capacity: 2.0, conductance: 1.5,
+     skin_friction: 0.01}
   s: {radius: 0.05, mass: 1.0}
 nodes:
   - {name: bed, kind: bed, material: s, size: [1, 1, 0.1], packing: hex, jitter: 0.0, temperature: 280}
@@ -67,6 +68,7 @@ dynamics:
   face: {self_contact: true}
   cylinder: {}
   cylinder-cylinder: {}
+  wall-friction: {skin_friction: 0.004}
 controllers:
   - {type: walls, min: [-5, -5, -1], max: [5, 5, 5]}
   - {type: sink, min: [-5, -5, -5], max: [5, 5, 5], remove: outside, materials: [w]}

@@ -30,6 +30,22 @@ def test_reference_tables_name_their_source_and_are_physical():
     assert db.cross_check(ref) > 0.01  # it is a real, independent digitisation, not a copy
 
 
+def test_second_experiment_and_friction_are_stated_before_any_run():
+    text = db.DATA.read_text()
+    assert "Koshizuka" in text and "Nucl. Sci. Eng. 123" in text and "MPS" in text
+    ref = db.reference()
+    for series in ("ko_experiment", "ko_mps"):
+        T, Z = ref[series]
+        assert np.all(np.diff(T) > 0) and np.all(np.diff(Z) > 0) and np.all(Z - 1 <= 2 * T + 0.01)
+    # the floor's skin friction: Blasius on the hydraulic diameter a at the experiment's front speed
+    re = 1.32 * math.sqrt(2 * db.G * 0.05715) * 0.05715 / 1.0e-6
+    assert db.FRICTION == pytest.approx(0.079 * re ** -0.25, rel=1e-12)
+    assert 4e3 < re < 1e5 and 0.004 < db.FRICTION < 0.006  # within the law's range; a smooth wall's value
+    full = db.plan(quick=False)
+    assert [(n, e) for n, _, e, f in full if f] == [(db.SENSITIVITY_N, db.RESTITUTION)] * len(db.SEEDS)
+    assert all(f == 0 for *_, f in db.plan(quick=True))
+
+
 def test_parameters_follow_their_stated_rules():
     for n in db.FULL:
         p = db.parameters(n)

@@ -292,6 +292,12 @@ def validate(text: str, file: str = "<scene>", registry=None, lines=True) -> Sce
                 c.add(("dynamics", name), "dynamics", name,
                       f"no declared dynamic acts through shadow particles, so {name!r} would do nothing; declare "
                       f"one that does (repulsion, viscosity, thermal, pair-damping)")
+            elif spec.form == "pair" and not spec.between_particles and not any(
+                    reg.get("dynamic", other).form == "shadow" and reg.get("dynamic", other).phase == spec.phase
+                    for other in dynamics):
+                c.add(("dynamics", name), "dynamics", name,
+                      f"{name!r} acts only through faces and cylinders, and none is declared, so it would do "
+                      f"nothing; declare 'face' or 'cylinder' (with a node that makes them) or remove it")
     problems = c.problems + geometry_problems
     if problems:
         raise SceneError(problems)

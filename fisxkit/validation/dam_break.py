@@ -36,7 +36,13 @@ and the face contacts act. The parameters, all explicit below, and why:
 * no attraction: water's surface tension is negligible here (Bond number rho g a^2 / sigma ~
   1,400), and the pseudo-density force would add cohesion;
 * the floor and walls are frictionless (face contacts are normal forces); the experiment's were
-  not.
+  not. The full run measures what a floor friction does: the ``wall-friction`` law (a turbulent
+  skin friction, tau = rho C_f |v|^2 / 2) at C_f = ``FRICTION``, fixed before the run (the
+  smooth-wall value at the surge's Reynolds number, ``smooth_wall_friction``), not fitted.
+
+A second experiment of the same column, Koshizuka & Oka (1996), and their incompressible MPS
+simulation of it (series ``ko_experiment`` and ``ko_mps`` of the data file) are compared too: they
+show how far two experiments, and an established particle method, lie from Table 2.
 
 The column is first settled behind a gate at x = a (restitution 0, SETTLE_TIME), the particles
 above 2a are removed, and the column is released from rest without the gate. The particle flow
@@ -69,6 +75,8 @@ STRAIN = 1.0 / 400  # contact compression at the floor's hydrostatic load, of a 
 POLYDISPERSITY = 0.4  # radii uniform in [1 - POLYDISPERSITY, 1] r_max
 RESTITUTION = 1.0  # of the released column's contacts
 WATER = 1.0e-3     # Pa s, water's dynamic viscosity (for ``water_viscosity``: not declared)
+NU = 1.0e-6  # m^2/s, water's kinematic viscosity (for ``smooth_wall_friction``)
+A_EXPERIMENT = 0.05715  # m, the experiment's a (2.25 in)
 DT_FACTOR = 0.2    # step = DT_FACTOR / omega of the lightest contact pair (omega = sqrt(k / mu))
 SETTLE_TIME = 0.5  # s behind the gate
 FILL = 1.8         # the loose lattice's height over 2a; it settles to about 1.15 x 2a, and is cut at 2a
@@ -137,6 +145,21 @@ def dashpot_viscosity(restitution: float, stiffness: float, mass: float, thickne
     return 2 * zeta * math.sqrt(stiffness * 0.5 * mass) / (3.0 * thickness)
 
 
+def smooth_wall_friction(a: float = A_EXPERIMENT) -> float:
+    """The Fanning skin-friction coefficient of a hydraulically smooth floor under the surge of
+    the experiment (a = 2.25 in), fixed before any run: the Blasius law C_f = 0.079 Re^(-1/4) of
+    smooth channels (valid 4e3 < Re < 1e5), Re = u D / nu on the hydraulic diameter D = 4h of a
+    layer of depth h, taken at the experiment's front speed u = 1.32 sqrt(2 g a) (Table 2's dZ/dT)
+    and the depth h = a / 4 of the surge behind the front (its mean over the run out to Z = 4, by
+    the shallow-water profile); about 0.005 (0.0047 at a = 2.25 in)."""
+    u = 1.32 * math.sqrt(2 * G * a)
+    re = u * a / NU  # D = 4h = a
+    return 0.079 * re ** -0.25
+
+
+FRICTION = smooth_wall_friction()  # the floor's skin-friction coefficient in the friction runs
+
+
 def sound_speed(stiffness: float, thickness: float) -> float:
     """Of a chain of touching particles of diameter t = 2 r_max and mass rho pi r^2 t: t sqrt(k/m)."""
     m = RHO * math.pi * (0.5 * thickness) ** 2 * thickness
@@ -147,13 +170,15 @@ def _template() -> dict:
     return yaml.safe_load((SCENES / "dam-break-tank.yaml").read_text())
 
 
-def _scene(p: dict, positions, radii, restitution, frames, frame_time, seed, gate) -> dict:
+def _scene(p: dict, positions, radii, restitution, frames, frame_time, seed, gate, friction=0.0) -> dict:
     sc = copy.deepcopy(_template())
     sc["scene"]["seed"] = seed
     sc["time"].update(frames=frames, frame_time=frame_time)
     sc["integrator"]["dt"] = p["dt"]
     sc["materials"]["water"]["radius"] = p["r_max"]
     sc["dynamics"]["repulsion"].update(stiffness=p["stiffness"], restitution=restitution)
+    if friction > 0:  # the floor's and walls' skin friction
+        sc["dynamics"]["wall-friction"] = {"skin_friction": friction}
     masses = RHO * math.pi * radii ** 2 * p["thickness"]
     sc["nodes"].append({"name": "water", "kind": "particles", "material": "water",
                         "points": positions, "radii": radii, "masses": masses})
@@ -210,7 +235,7 @@ def edge(x, r, gap) -> float:
     return float(np.max(xs[:last] + r[order][:last]))
 
 
-def measure(n: int, seed: int = 1, restitution: float = RESTITUTION, snapshots=()) -> dict:
+def measure(n: int, seed: int = 1, restitution: float = RESTITUTION, snapshots=(), friction: float = 0.0) -> dict:
     """Settle, release and record the front, the column's height and the energy at every frame
     (and the particles at the frames nearest the ``snapshots``' T)."""
     import fisxkit
@@ -219,7 +244,8 @@ def measure(n: int, seed: int = 1, restitution: float = RESTITUTION, snapshots=(
     col = settle(n, seed)
     t_settle = time.perf_counter() - t0
     frames = int(round(T_END / FRAME))
-    sim = fisxkit.load_scene(_scene(p, col["positions"], col["radii"], restitution, frames, FRAME, seed, gate=False))
+    sim = fisxkit.load_scene(_scene(p, col["positions"], col["radii"], restitution, frames, FRAME, seed, gate=False,
+                                    friction=friction))
     water = ~sim.state.fixed
     mass = sim.state.mass[water].copy()
     zc0 = float(np.sum(mass * sim.state.position[water, 2]))
@@ -233,7 +259,7 @@ def measure(n: int, seed: int = 1, restitution: float = RESTITUTION, snapshots=(
         if sim.state.frame in want:
             s = sim.state
             shots.append((series[-1]["T"], s.position[~s.fixed][:, [0, 2]] / A, s.radius[~s.fixed] / A))
-    row = {"n": n, "seed": seed, "restitution": restitution, "particles": count0,
+    row = {"n": n, "seed": seed, "restitution": restitution, "friction": friction, "particles": count0,
            "across": math.sqrt(count0 / 2.0), **p, "settle": col, "series": series, "snapshots": shots,
            "escaped": max(r["escaped"] for r in series), "count_change": max(abs(r["count"] - count0) for r in series),
            "steps": sim.state.step, "seconds_settle": t_settle, "seconds": time.perf_counter() - t0,
@@ -292,14 +318,15 @@ def errors(series, ref=None, key="Z") -> dict:
 SENSITIVITY_N = 11  # the restitution's effect, at the middle resolution (full run only)
 SENSITIVITY = (0.9, 0.5)
 SNAPSHOTS = (1.0, 2.0, 3.0)  # T of the particle pictures (the finest resolution, the first seed)
-COLUMNS = ["n", "across", "seed", "restitution", "t", "T", "Z", "Z_connected", "ahead", "tau", "H", "count",
+COLUMNS = ["n", "across", "seed", "restitution", "skin_friction", "t", "T", "Z", "Z_connected", "ahead", "tau", "H", "count",
            "escaped", "y_max", "energy_lost"]
 
 
 def plan(quick: bool) -> list:
-    """(n, seed, restitution) of every run, the main ones first."""
-    main = [(n, seed, RESTITUTION) for n in (QUICK if quick else FULL) for seed in SEEDS]
-    extra = [] if quick else [(SENSITIVITY_N, seed, e) for e in SENSITIVITY for seed in SEEDS]
+    """(n, seed, restitution, floor friction) of every run, the main ones first."""
+    main = [(n, seed, RESTITUTION, 0.0) for n in (QUICK if quick else FULL) for seed in SEEDS]
+    extra = [] if quick else ([(SENSITIVITY_N, seed, e, 0.0) for e in SENSITIVITY for seed in SEEDS]
+                              + [(SENSITIVITY_N, seed, RESTITUTION, FRICTION) for seed in SEEDS])
     return main + extra
 
 
@@ -322,7 +349,13 @@ def ensemble(runs: list, ref=None) -> dict:
     se = curves.std(axis=0, ddof=1) / math.sqrt(len(runs)) / Zr[sel] if len(runs) > 1 else np.zeros(sel.sum())
     at3 = [next(s for s in r["series"] if s["T"] >= T_FRONT) for r in runs]
     first = runs[0]
-    return {"n": first["n"], "restitution": first["restitution"], "seeds": [r["seed"] for r in runs],
+    T2, Z2 = ref["ko_experiment"]
+    ko = T2 <= T_FRONT + 1e-12
+    against_ko = np.mean([np.interp(T2[ko], [s["T"] for s in r["series"]], [s["Z"] for s in r["series"]])
+                          for r in runs], axis=0) / Z2[ko] - 1.0
+    return {"n": first["n"], "restitution": first["restitution"], "friction": first["friction"],
+            "ko_errors": against_ko, "ko_max": float(np.max(np.abs(against_ko))),
+            "seeds": [r["seed"] for r in runs],
             "particles": [r["particles"] for r in runs], "across": float(np.mean([r["across"] for r in runs])),
             "T": Tr[sel], "Z_table": Zr[sel], "Z_mean": mean, "Z_seeds": curves, "front_errors": front,
             "front_max": float(np.max(np.abs(front))), "front_rms": float(np.sqrt(np.mean(front ** 2))),
@@ -357,19 +390,20 @@ def run(out: Path, quick: bool) -> Result:
     out.mkdir(parents=True, exist_ok=True)
     finest = (QUICK if quick else FULL)[-1]
     runs = []
-    for n, seed, e in plan(quick):
-        shots = SNAPSHOTS if (n == finest and seed == SEEDS[0] and e == RESTITUTION) else ()
-        runs.append(measure(n, seed, e, snapshots=shots))
+    for n, seed, e, f in plan(quick):
+        shots = SNAPSHOTS if (n == finest and seed == SEEDS[0] and e == RESTITUTION and f == 0) else ()
+        runs.append(measure(n, seed, e, snapshots=shots, friction=f))
     ref = reference()
     groups = {}
     for r in runs:
-        groups.setdefault((r["n"], r["restitution"]), []).append(r)
+        groups.setdefault((r["n"], r["restitution"], r["friction"]), []).append(r)
     summary = {key: ensemble(rs, ref) for key, rs in groups.items()}
     rows = [{"n": r["n"], "across": round(r["across"], 2), "seed": r["seed"], "restitution": r["restitution"],
-             **{k: s[k] for k in COLUMNS[4:]}} for r in runs for s in r["series"]]
+             "skin_friction": r["friction"], **{k: s[k] for k in COLUMNS[5:]}} for r in runs for s in r["series"]]
     write_csv(out / "dam-break.csv", rows, COLUMNS)
-    main = [summary[(n, RESTITUTION)] for n in (QUICK if quick else FULL)]
-    extra = [summary[(SENSITIVITY_N, e)] for e in SENSITIVITY] if not quick else []
+    main = [summary[(n, RESTITUTION, 0.0)] for n in (QUICK if quick else FULL)]
+    extra = [] if quick else ([summary[(SENSITIVITY_N, e, 0.0)] for e in SENSITIVITY]
+                              + [summary[(SENSITIVITY_N, RESTITUTION, FRICTION)]])
     shots = next(r["snapshots"] for r in runs if r["snapshots"])
     _plot(out / "dam-break.png", main, extra, shots, ref)
     bound = QUICK_BOUND if quick else BOUND
@@ -394,6 +428,8 @@ def _plot(path, main, extra, shots, ref):
     Tr, Zr = ref["front"]
     ax.plot(Tr, Zr, "ks", ms=5, mfc="none", label="Martin & Moyce 1952, Table 2")
     ax.plot(*ref["front_fig3"], "kx", ms=6, label="their Fig. 3 (independent digitisation)")
+    ax.plot(*ref["ko_experiment"], "k^", ms=5, mfc="none", label="Koshizuka & Oka 1996, experiment")
+    ax.plot(*ref["ko_mps"], ":", color="grey", label="Koshizuka & Oka 1996, MPS simulation")
     ax.axvline(T_FRONT, color="grey", lw=0.5)
     ax.set_xlim(0, 3.4)
     ax.set_ylim(0.9, 5)
@@ -419,10 +455,10 @@ def _plot(path, main, extra, shots, ref):
     ax = axes[1, 0]
     if extra:
         mid = next(g for g in main if g["n"] == SENSITIVITY_N)
-        for g, c in zip([mid] + extra, ("C1", "C4", "C5")):
+        for g, c in zip([mid] + extra, ("C1", "C4", "C5", "C6")):
+            what = (f"floor C_f = {g['friction']:.2g}" if g["friction"] else f"restitution {g['restitution']:g}")
             ax.plot(g["T"], 100 * g["front_errors"], "o-", color=c, ms=3,
-                    label=f"restitution {g['restitution']:g}: {100 * g['energy_lost_T3']:.0f} % of the released "
-                          "energy lost by T = 3")
+                    label=f"{what}: {100 * g['energy_lost_T3']:.0f} % of the released energy lost by T = 3")
     else:
         for g, c in zip(main, ("C0", "C1", "C2")):
             ax.plot(g["T"], 100 * g["front_errors"], "o-", color=c, ms=3, label=f"{g['across']:.0f} across a")
@@ -430,7 +466,8 @@ def _plot(path, main, extra, shots, ref):
     ax.axhline(0, color="k", lw=0.5)
     ax.set_xlabel("T")
     ax.set_ylabel("front error of the packings' mean (%)")
-    ax.set_title(f"restitution, {mid['across']:.0f} across a" if extra else "front error", fontsize=9)
+    ax.set_title(f"restitution and floor friction, {mid['across']:.0f} across a" if extra else "front error",
+                 fontsize=9)
     ax.legend(fontsize=7)
     ax.grid(alpha=0.3)
     ax = axes[1, 1]
@@ -481,7 +518,8 @@ def _markdown(main, extra, ref, quick, bound, passed) -> str:
              "consulted**: as a check, an independent digitisation of the same experiment's Fig. 3 (PySPH, "
              "`examples/db_exp_data.py`) agrees with the Table 2 rows within "
              f"{100 * cross_check(ref):.1f} % of Z at its four points in the table's range; the heights have no "
-             "second source. Koshizuka & Oka (1996) and Lobovsky et al. (2014) are not used. The analytic bound "
+             "second source. Koshizuka & Oka's (1996) experiment is compared below as a second one; Lobovsky et al. "
+             "(2014) is not used (no front table was at hand). The analytic bound "
              "beside them: the shallow-water front speed 2 sqrt(g h0) (Ritter 1892), Z - Z(0) <= 2T for an "
              "instantaneous release from h0 = 2a. The experiment's front runs at "
              f"dZ/dT = {table_speed(ref):.2f} over 1.5 <= T <= 3.", "",
@@ -520,17 +558,17 @@ def _markdown(main, extra, ref, quick, bound, passed) -> str:
                      f"{g['settled_ke'] / g['released_T3']:.1e} | {g['seconds']:.0f} |")
     lines += ["", "**The front against Table 2** (its 13 rows with T <= 3; the relative error of the packings' mean):",
               "",
-              "| across a | restitution | largest error | rms | T < 1.5 | 1.5 <= T <= 3 | standard error of the mean, "
+              "| across a | restitution | floor C_f | largest error | rms | T < 1.5 | 1.5 <= T <= 3 | standard error of the mean, "
               "largest | each packing's largest | packings' spread | continuous edge: largest | dZ/dT, 1.5 <= T <= 3 | "
-              "H: largest error (of 2a) | energy lost by T = 3 |",
-              "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+              "H: largest error (of 2a) | energy lost by T = 3 | against Koshizuka & Oka's experiment: largest |",
+              "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for g in main + extra:
-        lines.append(f"| {g['across']:.0f} | {g['restitution']:g} | {100 * g['front_max']:.1f} % | "
+        lines.append(f"| {g['across']:.0f} | {g['restitution']:g} | {g['friction']:.2g} | {100 * g['front_max']:.1f} % | "
                      f"{100 * g['front_rms']:.1f} % | {100 * g['front_max_early']:.1f} % | "
                      f"{100 * g['front_max_late']:.1f} % | {100 * g['front_se']:.1f} % | "
                      f"{', '.join(f'{100 * x:.1f}' for x in g['seed_max'])} % | "
                      f"{100 * g['spread']:.1f} % | {100 * g['connected_max']:.1f} % | {g['speed']:.2f} | "
-                     f"{g['height_max']:.3f} | {100 * g['energy_lost_T3']:.1f} % |")
+                     f"{g['height_max']:.3f} | {100 * g['energy_lost_T3']:.1f} % | {100 * g['ko_max']:.1f} % |")
     lines += ["", "| T | Table 2 Z | " + " | ".join(f"model, {g['across']:.0f} across" for g in main) + " |",
               "|---|---|" + "---|" * len(main)]
     for k, (T, Z) in enumerate(zip(fin["T"], fin["Z_table"])):
@@ -565,34 +603,70 @@ def _markdown(main, extra, ref, quick, bound, passed) -> str:
                 f"({'true' if all(g['count_change'] == 0 for g in main) else 'FALSE'}) and the front advanced "
                 f"monotonically ({'true' if all(g['monotone'] for g in main) else 'FALSE'}).")
     lines += ["", verdict, ""]
-    if extra:
+    rest = [g for g in extra if not g["friction"]]
+    if rest:
         mid = next(g for g in main if g["n"] == SENSITIVITY_N)
         i84 = int(np.argmin(np.abs(mid["T"] - 0.84)))
         lines += ["**Restitution** (the contact dashpot, the model's one dissipation) at "
                   f"{mid['across']:.0f} across a: "
                   f"the largest front error is {100 * mid['front_max']:.1f} % at restitution 1, "
-                  + ", ".join(f"{100 * g['front_max']:.1f} % at {g['restitution']:g}" for g in extra)
+                  + ", ".join(f"{100 * g['front_max']:.1f} % at {g['restitution']:g}" for g in rest)
                   + "; the energy lost by T = 3 (of the gravitational energy released) is "
-                  + ", ".join(f"{100 * g['energy_lost_T3']:.1f} %" for g in [mid] + extra)
+                  + ", ".join(f"{100 * g['energy_lost_T3']:.1f} %" for g in [mid] + rest)
                   + "; by the estimate above those dashpots are viscosities of "
-                  + ", ".join(f"{_dashpot(g):.2g} Pa s ({g['restitution']:g})" for g in extra)
+                  + ", ".join(f"{_dashpot(g):.2g} Pa s ({g['restitution']:g})" for g in rest)
                   + ", thousands of times water's 0.001 Pa s. Dissipation does not give the experiment's shape "
                     f"either: the front at T = {mid['T'][i84]:.2f} still leads by "
-                  + ", ".join(f"{_pct(g['front_errors'][i84])}" for g in extra)
-                  + " (restitution " + ", ".join(f"{g['restitution']:g}" for g in extra)
+                  + ", ".join(f"{_pct(g['front_errors'][i84])}" for g in rest)
+                  + " (restitution " + ", ".join(f"{g['restitution']:g}" for g in rest)
                   + f") while at T = {mid['T'][-1]:.2f} its error is "
-                  + ", ".join(_pct(g["front_errors"][-1]) for g in extra)
+                  + ", ".join(_pct(g["front_errors"][-1]) for g in rest)
                   + ". A dissipation chosen to bring the front onto the data would be a fit of what the model lacks "
-                    "(the floor's friction, the dam's removal), not water: the case keeps restitution 1.", ""]
+                    "(the dam's removal, say), not water: the case keeps restitution 1.", ""]
+    for g in (g for g in extra if g["friction"]):
+        mid = next(m for m in main if m["n"] == SENSITIVITY_N)
+        i84 = int(np.argmin(np.abs(mid["T"] - 0.84)))
+        lines += [f"**Floor friction** at {mid['across']:.0f} across a: the `wall-friction` law on the floor and "
+                  f"walls, tau = rho C_f |v|^2 / 2 on the particles touching them, at C_f = {g['friction']:.2g}: the "
+                  "Blasius value of a hydraulically smooth floor at the surge's Reynolds number "
+                  f"(`smooth_wall_friction`: u = 1.32 sqrt(2 g a), depth a/4, a = 2.25 in; Re = "
+                  f"{1.32 * math.sqrt(2 * G * A_EXPERIMENT) * A_EXPERIMENT / NU:.2g}), chosen before the run, not "
+                  f"fitted. The largest front error is {100 * g['front_max']:.1f} % (without friction "
+                  f"{100 * mid['front_max']:.1f} %; standard errors {100 * g['front_se']:.1f} and "
+                  f"{100 * mid['front_se']:.1f} %), the speed dZ/dT {g['speed']:.2f} (without {mid['speed']:.2f}), "
+                  f"the front at T = {mid['T'][i84]:.2f} {_pct(g['front_errors'][i84])} (without "
+                  f"{_pct(mid['front_errors'][i84])}), and {100 * g['energy_lost_T3']:.1f} % of the released energy "
+                  "is lost by T = 3. A smooth floor's friction does not explain the lead: it acts where the surge is "
+                  "fast and thin, late, while the model already leads by T = 0.84, when the flow is slow.", ""]
+    T2, Z2 = ref["ko_experiment"]
+    ko = T2 <= T_FRONT + 1e-12
+    Tr, Zr = ref["front"]
+    ko_vs_mm = np.interp(Tr[Tr <= T_FRONT + 1e-12], T2, Z2) / Zr[Tr <= T_FRONT + 1e-12] - 1.0
+    mps_vs_mm = np.interp(Tr[Tr <= T_FRONT + 1e-12], *ref["ko_mps"]) / Zr[Tr <= T_FRONT + 1e-12] - 1.0
+    mps_vs_ko = np.interp(T2[ko], *ref["ko_mps"]) / Z2[ko] - 1.0
+    lines += ["**A second experiment, and what 5 % asks.** Koshizuka & Oka (1996) filmed the same column (n^2 = 2) "
+              "and simulated it with their incompressible MPS particle method (both as digitised in PySPH, "
+              "`examples/db_exp_data.py`; the paper was not consulted). Their experiment differs from Table 2 by "
+              f"{_pct(ko_vs_mm.min())} to {_pct(ko_vs_mm.max())} for T <= 3 (ahead early, behind late): two "
+              "experiments of one column disagree by more than the 5 % asked of the model. Their MPS simulation "
+              f"leads Table 2 by up to {_pct(mps_vs_mm.max())} and their own experiment by up to "
+              f"{_pct(mps_vs_ko.max())}: an established particle method with an instant release and no floor "
+              "friction leads the experiments as this model does, and by more. Against Koshizuka & Oka's "
+              "experiment this model's largest error for T <= 3 is "
+              + ", ".join(f"{100 * g['ko_max']:.1f} %" for g in main) + " at "
+              + ", ".join(f"{g['across']:.0f}" for g in main) + " across a. We read the 5 % target against "
+              "Martin & Moyce as out of reach for an instantly released model without fitting what the experiments "
+              "do not report (the dam's removal): the case reports the error and keeps the bound as stated.", ""]
     late = fin["height_errors"][len(fin["height_errors"]) // 2:]
     i84 = int(np.argmin(np.abs(fin["T"] - 0.84)))
-    lines += ["**Where the model stops being valid.** The particles are an inviscid fluid on a frictionless floor, "
-              "released instantly: nothing slows the thin tip of the surge, which in the experiment runs in the "
-              "floor's boundary layer, and a real dam takes time to clear. Both would make the model lead (our "
-              "reading); it does, already at "
+    lines += ["**Where the model stops being valid.** The particles are an inviscid fluid released instantly, on a "
+              "frictionless floor unless `wall-friction` is declared; a real dam takes time to clear, which would "
+              "make the model lead early (our reading); it does, already at "
               f"T = {fin['T'][i84]:.2f}, by " + ", ".join(_pct(g["front_errors"][i84]) for g in main + extra)
-              + " (" + ", ".join(f"{g['across']:.0f} across" + ("" if g["restitution"] == RESTITUTION else
-                                                                f" at restitution {g['restitution']:g}")
+              + " (" + ", ".join(f"{g['across']:.0f} across" + (f" at restitution {g['restitution']:g}"
+                                                                if g["restitution"] != RESTITUTION else
+                                                                f" with floor C_f {g['friction']:.2g}"
+                                                                if g["friction"] else "")
                                  for g in main + extra) + "). "
               "The tip is a film of single particles, so the front is known to about a diameter (1/across of a). "
               f"Late in the collapse the column at the wall is {'higher' if np.mean(late) > 0 else 'lower'} than "
