@@ -44,7 +44,13 @@ def test_physical_values_outside_the_calibration_are_refused_at_their_key():
         "which the scene does not declare; add viscosity under dynamics or remove viscosity_pa_s")
     assert "give viscosity (the model's parameter) or viscosity_pa_s (physical), not both" in refused(
         "viscosity_pa_s: 20, viscosity: 3", "viscosity: {}")
-    assert "4 r / s = 2, spacing 0.1 m: give the material's spacing" in refused("conductivity: 50", "thermal: {}")
+    assert "4 r / s = 1.333, spacing 0.15 m: give the material's spacing" in refused(
+        "conductivity: 50, spacing: 0.15", "thermal: {}")
+
+
+def test_conductivity_at_the_default_spacing_takes_the_lattice_sum_without_the_shell_on_the_reach():
+    m = config("conductivity: 50", "thermal: {}").materials["m"]  # spacing 2r: the 2s shell on the reach, out
+    assert m["conductance"] == pytest.approx(50.0 * 0.1 / 9, rel=1e-12)  # C = 9, as measured (docs/validation)
 
 
 def test_conductivity_and_surface_tension_round_trip_through_their_maps():

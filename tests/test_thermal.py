@@ -86,3 +86,23 @@ def test_fixed_particle_holds_its_temperature():
     assert sim.state.temperature[1] == 300.0  # the reservoir
     excess = sim.state.temperature[0] - 300.0  # relaxes at g / c_a = 2 / 2 per second
     assert abs(excess / (200.0 * math.exp(-1.0 * 0.2)) - 1) < 1e-3
+
+
+def test_a_lattice_shell_on_the_reach_is_out_for_every_particle():
+    """A cubic block at its default spacing s = 2r puts the 2s shell exactly on the reach 4r: with
+    T = x^2 every interior particle takes q = g sum_j dx_j^2 = 18 g s^2 (26 neighbours within the
+    reach; with the 2s shell 26 g s^2), the same for all, whatever the positions' round-off."""
+    sim = scene("""
+        scene: {name: lattice}
+        integrator: {step: fixed, dt: 1.0e-3}
+        materials: {m: {radius: 0.05, mass: 1.0, conductance: 1.0}}
+        nodes: [{name: b, kind: block, material: m, size: [0.9, 0.9, 0.9], transform: {translate: [0.274, -0.46, -0.918]}}]
+        dynamics: {thermal: {}}
+        """)
+    s = sim.state
+    s.temperature[:] = 300.0 + 1e3 * s.position[:, 0] ** 2
+    sim.backend.forces(s)
+    lo, hi = s.position.min(axis=0), s.position.max(axis=0)
+    inner = np.all((s.position > lo + 0.25) & (s.position < hi - 0.25), axis=1)
+    assert inner.sum() >= 8
+    np.testing.assert_allclose(s.heat[inner], 1e3 * 18 * 0.1 ** 2, rtol=1e-9)  # g (T_j - T_i) summed

@@ -19,10 +19,10 @@ def test_lattice_factor_counts_the_neighbours_within_the_reach():
     assert heat.lattice_factor(1.82, "cubic") == 9
     # with the 6 at 2 s (two with dx = +-2s: 8 more): 26, C = 13
     assert heat.lattice_moment(2.1, "cubic") == 26
-    # a shell exactly on the reach is out (d < reach), and flagged as outside VALID
+    # a shell exactly on the reach is out (d < reach), as in the engine (tests/test_thermal.py)
     assert heat.lattice_moment(2.0, "cubic") == 18
     assert heat.shell_clearance(2.0, "cubic") == 0.0
-    assert heat.shell_clearance(4 * 0.05 / 0.11, "cubic") > heat.VALID["shell_clearance"]
+    assert heat.shell_clearance(4 * 0.05 / 0.11, "cubic") > 0.01
     # fcc, nearest-neighbour distance s: 12 at s (dx^2 = s^2/2 for eight), 6 at sqrt(2) s (two at
     # dx^2 = 2 s^2), 24 at sqrt(3) s (dx^2 = 2 s^2 for eight, s^2/2 for sixteen): 4 + 4 + 24 = 32
     assert heat.lattice_moment(1.82, "hex") == pytest.approx(32)

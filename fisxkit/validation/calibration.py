@@ -109,9 +109,9 @@ def _convert(key, value, radius, spacing, dynamics):
         v = heat.VALID
         rho = 4.0 * radius / spacing
         if not (v["reach_over_spacing"][0] <= rho <= v["reach_over_spacing"][1]
-                and heat.shell_clearance(rho) >= v["shell_clearance"] and v["spacing"][0] <= spacing <= v["spacing"][1]):
+                and v["spacing"][0] <= spacing <= v["spacing"][1]):
             return (f"the conductivity calibration holds for lattices with 4 r / s in {v['reach_over_spacing'][0]:g}.."
-                    f"{v['reach_over_spacing'][1]:g}, off a lattice shell, spacing {v['spacing'][0]:g}..{v['spacing'][1]:g}"
+                    f"{v['reach_over_spacing'][1]:g}, spacing {v['spacing'][0]:g}..{v['spacing'][1]:g}"
                     f" m (got 4 r / s = {rho:.4g}, spacing {spacing:g} m: give the material's spacing)"), None
         g = heat.conductance_parameter(value, spacing, radius)
         lo, hi = v["conductance"]

@@ -13,7 +13,8 @@ with nearest-neighbour distance s), the sum over the neighbours j within the rea
 radii), dx_j their offset along the gradient. C is a pure number of the lattice: 9 for the 26
 neighbours of a cubic lattice with 1.73 < 4 r / s <= 2 (the block's default spacing 2 r is the
 upper end: the 6 neighbours at 2 s sit exactly on the reach and are out, d < reach being
-strict; measured here, see the report), 13 with the 2 s shell (2 < 4 r / s <= 2.24). The
+strict and the thermal law's reach 1e-9 short of 4r, so that round-off cannot bring them in;
+measured here, see the report), 13 with the 2 s shell (2 < 4 r / s <= 2.24). The
 diffusivity is alpha = k / (rho c_p) = k V / c, c the particle's heat capacity (J/K).
 
 The case runs the two half-spaces problem (the half x < 0 at T1, the rest at T0, free
@@ -54,10 +55,6 @@ VALID = {
     "conductance": (0.5, 2.0),          # W/K per particle (the law is linear in g at any g)
     "heat_capacity": (1.0, 2.0),        # J/K per particle
     "spacing": (0.011, 0.11),           # m
-    # |4r/s - shell| / (4r/s) for the nearest lattice shell: a shell on the reach is counted or not
-    # by the positions' round-off, particle by particle (the default spacing 2r of a cubic block
-    # puts the 2s shell there: measured, the bar's conduction is then 12 % off and not uniform)
-    "shell_clearance": 1e-3,
 }
 # Relative error of alpha (hence of k) fitted with erfc to the profiles at diffusion lengths of
 # 8, 12 and 16 spacings, against effective_conductivity (times the bar's section factor), over the
@@ -116,8 +113,8 @@ def lattice_moment(reach_over_spacing: float, packing: str = "cubic") -> float:
 
 def shell_clearance(reach_over_spacing: float, packing: str = "cubic") -> float:
     """Relative distance of ``reach_over_spacing`` from the nearest lattice shell (|n| for the
-    lattice's neighbour vectors n in units of s); below VALID["shell_clearance"] the engine's
-    neighbour count depends on round-off."""
+    lattice's neighbour vectors n in units of s); 0 for a shell on the reach, which the thermal
+    law's reach (``ON_REACH`` short of 4r) leaves out."""
     rho = float(reach_over_spacing)
     _volume_fraction(packing)
     scale = 2.0 if packing == "hex" else 1.0  # shells at sqrt(m / scale), m an integer
@@ -136,8 +133,8 @@ def effective_conductivity(conductance: float, spacing: float, radius: float, pa
     second moment of the pair network (module docstring). Fitted (checked) on the runs of
     :func:`run`: two half-spaces and a held end in 4 x 4 bars, cubic and hex, 4 r / s from 1.82 to
     2.35, g 0.5 to 2 W/K, c 1 to 2 J/K, s 0.011 to 0.11 m; measured error ``ERROR``
-    (relative), range ``VALID`` (which excludes a lattice shell on the reach, such as the cubic
-    block's default spacing s = 2r: see :func:`shell_clearance`). Not for a disordered (fluid) packing: there C depends on the
+    (relative), range ``VALID`` (a lattice shell on the reach, such as the cubic block's default
+    spacing s = 2r, is out: see :func:`shell_clearance`). Not for a disordered (fluid) packing: there C depends on the
     pair distribution (k = g n / 6 sum_j d_j^2 for an isotropic one, n the number density)."""
     if not (conductance >= 0 and spacing > 0 and radius > 0):
         raise ValueError("conductance must be >= 0, spacing and radius > 0")
@@ -314,7 +311,7 @@ def measure(setting: dict) -> dict:
             "alpha_moment": alpha_moment, "moment_error": alpha_moment / alpha_bar - 1.0,
             "error_at_lengths": by_length, "network_uniformity": uniformity,
             "shell_clearance": shell_clearance(4 * r / s, packing),
-            "in_valid": shell_clearance(4 * r / s, packing) > VALID["shell_clearance"],
+            "in_valid": VALID["reach_over_spacing"][0] <= 4 * r / s <= VALID["reach_over_spacing"][1],
             "profile_error": profile, "steps": state.step, "dt": dt, "t_end": state.time, "seconds": seconds,
             "snapshots": snaps, "model": model}
 
@@ -468,15 +465,14 @@ def _markdown(rows, quick, summary) -> str:
               f"{'equals' if summary['lattice_sum'] else 'does NOT equal'} the engine's network moment of an "
               "interior particle of a 9-spacing cube (to 1e-6) in every setting. alpha is linear in g and in "
               "1/c, and k scales as 1/s at a fixed 4r/s (`small`), as the law says."), ""]
-    bad = [r for r in rows if not r["in_valid"]]
-    for r in bad:
+    for r in (r for r in rows if r["shell_clearance"] < 1e-6):
         lines += [(f"`{r['setting']}` puts a lattice shell on the reach (4r/s = {r['reach_over_spacing']:.3f}, "
-                  f"clearance {r['shell_clearance']:.1e}): whether a pair at exactly 2s is counted depends on the "
-                  "round-off of its positions, so the network is not uniform along the bar (the plane means of "
-                  f"sum_j dx_ij^2 differ by {100 * r['network_uniformity']:.0f} %) and the bar conducts "
-                  f"{100 * r['moment_error']:+.0f} % off the central planes' prediction. This is the cubic "
-                  "block's default spacing (2 r): scenes that need a known conductivity should use a spacing "
-                  f"that keeps every shell at least {VALID['shell_clearance']:g} (relative) away from 4r."), ""]
+                  f"clearance {r['shell_clearance']:.1e}): the cubic block's default spacing (2 r). The thermal law's "
+                  "reach is 1e-9 (relative) short of 2 (r_A + r_B), so the pairs at exactly 2s are out whatever the "
+                  "round-off of their positions (before, round-off decided pair by pair and the bar conducted 12 % "
+                  "off, unevenly): the network is uniform along the bar (the plane means of sum_j dx_ij^2 differ by "
+                  f"{100 * r['network_uniformity']:.2g} %) and the bar conducts {100 * r['moment_error']:+.2f} % off "
+                  "the map (by the moment)."), ""]
     lines += [("Forward map `effective_conductivity(conductance, spacing, radius, packing)`, inverse "
               "`conductance_parameter(k, spacing, radius, packing)`, and `diffusivity(...)`; valid for lattice "
               f"packings over {VALID['reach_over_spacing'][0]} <= 4r/s <= {VALID['reach_over_spacing'][1]} away "
