@@ -327,3 +327,27 @@ def test_an_exploding_step_near_a_face_is_reported_with_its_dynamic():
     sim = _plate("[[0, 1, 2]]", TRI, ball="[[0.1, 0.0, 0.06]]", v="[[0, 0, 0]]", dt=0.05, stiffness=1.0e9)
     with pytest.raises(SimulationFailure, match=r"particle ids 3; dynamic 'repulsion' \(\|F\| = 1e\+07 N\)"):
         sim.step()
+
+
+def test_moving_faces_are_rebinned_only_past_their_skin_and_nothing_changes(monkeypatch):
+    """A free triangle struck by a particle: binned again only when a vertex has moved farther
+    than the boxes' extra growth (not every step), with the trajectory bit for bit that of
+    re-binning every step."""
+    import fisxkit.backends.single_scope as ss
+    calls = []
+    counting = lambda *a, **k: calls.append(1) or bin_boxes(*a, **k)
+    from fisxkit.backends.cells import bin_boxes
+    monkeypatch.setattr(ss, "bin_boxes", counting)
+    runs = {}
+    for skin in (0.0, ss.GEOMETRY_SKIN):
+        monkeypatch.setattr(ss, "GEOMETRY_SKIN", skin)
+        calls.clear()
+        sim = _plate("[[0, 1, 2]]", TRI, fixed="false", plate_mass=0.4, ball="[[0.3, -0.2, 0.2]]", v="[[0.5, 0, -3]]")
+        for _ in range(1500):
+            sim.step()
+        runs[skin] = (sim.state.position.copy(), len(calls))
+    (every, n_every), (kept, n_kept) = runs.values()
+    assert np.array_equal(every, kept)
+    assert abs(every[:3, 2].mean()) > 0.05  # the triangle was knocked well past its boxes' growth
+    if n_every:  # single-scope (multi-scope bins into tiles)
+        assert n_every > 1000 and 2 <= n_kept < n_every / 10, (n_every, n_kept)

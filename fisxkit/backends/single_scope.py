@@ -23,6 +23,7 @@ from .verlet import NeighbourList, Verlet
 MAX_CHUNKS = 64
 COLOURED = 8
 BUFFERED = 8
+GEOMETRY_SKIN = 0.25  # moving faces and cylinders: their boxes' extra growth, of the shadow reach, before a re-binning
 SERIAL_BELOW = 4096  # particles: fewer run on one thread (thread start-up costs more than the work)
 
 
@@ -52,7 +53,7 @@ class SingleScope(Backend):
         self._bonds = {}  # per bond term: (start, other row, table row), each bond under both ends
         self._shadow = {}  # shadow geometry: vertex tables and vertex -> cells lists
         self._static_geometry = {}  # "tri"/"seg": whether every vertex is fixed
-        self._binned = {}  # "fc"/"sc": (grid key, binning) of the last step
+        self._binned = {}  # "fc"/"sc": (grid key, binning, vertex positions binned, their margin)
         self.kinds = {k for ks in self.plan.shadows.values() for k in ks}
         self.static = {}  # per-particle arrays the kernels read that are not state fields
         self._sorted = {}
@@ -127,7 +128,8 @@ class SingleScope(Backend):
         dynamics' reach and ``slack`` (how far a particle may have moved from the cell it was
         sorted into), touch (``pos``: the positions the vertex rows name, default the
         state's). Geometry whose vertices are all fixed keeps its binning while the grid stays
-        the same."""
+        the same; moving geometry's boxes are grown by ``GEOMETRY_SKIN`` of the reach more and
+        kept until a vertex has moved farther than that along an axis (as the lists' skin)."""
         if not self._shadow:
             return {}
         out = dict(self._shadow, rank=self.cells.rank, sh2=reach * reach)
@@ -136,12 +138,23 @@ class SingleScope(Backend):
             if verts not in self._shadow:
                 continue
             cached = self._binned.get(prefix)
-            if cached is None or cached[0] != grid or not self._static_geometry[verts]:
+            static = self._static_geometry[verts]
+            corners = None
+            if cached is not None and cached[0] == grid and not static:
                 corners = (state.position if pos is None else pos)[self._shadow[verts]]
-                lo, hi = corners.min(axis=1) - reach, corners.max(axis=1) + reach
+                # rows named by explicit positions (multi-scope's) may not be the same particles
+                if pos is not None or cached[2].shape != corners.shape or \
+                        np.abs(corners - cached[2]).max(initial=0.0) > cached[3]:
+                    cached = None
+            if cached is None or cached[0] != grid:
+                if corners is None:
+                    corners = (state.position if pos is None else pos)[self._shadow[verts]]
+                margin = 0.0 if static else GEOMETRY_SKIN * reach
+                lo, hi = corners.min(axis=1) - reach - margin, corners.max(axis=1) + reach + margin
                 start, items, ranges = bin_boxes(self.cells, lo - slack, hi + slack)
                 cached = self._binned[prefix] = (grid, {f"{prefix}_start": start, f"{prefix}_items": items,
-                                                        f"{prefix}_ranges": ranges, f"{prefix}_lo": lo, f"{prefix}_hi": hi})
+                                                        f"{prefix}_ranges": ranges, f"{prefix}_lo": lo, f"{prefix}_hi": hi},
+                                                 corners, margin)
             out.update(cached[1])
         return out
 
@@ -157,7 +170,7 @@ class SingleScope(Backend):
     def _near(self, pos, radius, free, skin, margin):
         """``near`` over rows ``pos``, ``radius`` (the cell list and binning built over them)."""
         boxes = [tuple(binning[f"{prefix}_{k}"] for k in ("start", "items", "lo", "hi"))
-                 for prefix, (_, binning) in sorted(self._binned.items())]
+                 for prefix, (_, binning, *_) in sorted(self._binned.items())]
         return near(self.cells, pos, radius, free, skin, boxes, margin if boxes else 0.0)
 
     def step_view(self, state):
