@@ -203,7 +203,7 @@ def plan(model, state) -> Plan:
         acting = [t for t in phases.get(phase, []) if t.bound.spec.shadows]
         if not acting:
             raise PluginError(f"{names}: no dynamic of phase {phase} acts through shadow particles; declare "
-                              f"one that does (repulsion, viscosity, thermal, pair-damping)")
+                              f"one that does (repulsion, viscosity, thermal, pair-damping, wall-friction)")
         if not all(o.reaction in ("opposite", "equal") for t in phases[phase] for o in t.outputs):
             raise PluginError(f"{names}: every dynamic of phase {phase} must have a reaction rule to feed "
                               f"shadow contacts back to the vertices")

@@ -249,7 +249,9 @@ def _emit_contact(w, d, plan, ph, i_ranks, i_weights, j_ranks, j_weights, fallba
     for line in _interpolated(plan, reads, "_j", j_ranks, j_weights):
         w(d, line)
     side = {f"{f}{s}": f"{f}{s}" for f in reads for s in ("_i", "_j")}
-    emit_terms(w, d, ph.sterms, ph.outputs, side, guard=True)
+    # a wall law (between_particles=False) is a particle's against geometry: not between two cylinders
+    terms = ph.sterms if i_ranks is None else [t for t in ph.sterms if t.bound.spec.between_particles]
+    emit_terms(w, d, terms, ph.outputs, side, guard=True)
     for o in ph.outputs:
         for comp in components(o.shape):
             sub = f", {comp[1:]}" if comp else ""

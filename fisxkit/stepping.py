@@ -128,7 +128,6 @@ class CFL:
         return dt
 
 
-CRITERIA = ("speed", "force", "contact", "binder", "viscous", "damping", "thermal")
 # A local criterion (a kernel's time_step taking ``near``) binds the particles within (1 + skin)
 # times contact distance, skin = SKIN * safety (at most 1). The speed criterion lets a pair close
 # at most safety (r_i + r_j) a step, so a particle is flagged for SKIN steps before it touches.

@@ -343,8 +343,16 @@ def test_moving_faces_are_rebinned_only_past_their_skin_and_nothing_changes(monk
         monkeypatch.setattr(ss, "GEOMETRY_SKIN", skin)
         calls.clear()
         sim = _plate("[[0, 1, 2]]", TRI, fixed="false", plate_mass=0.4, ball="[[0.3, -0.2, 0.2]]", v="[[0.5, 0, -3]]")
+        b = sim.backend
         for _ in range(1500):
+            before = sim.state.position.copy()  # where the step's force pass found the vertices
             sim.step()
+            if "fc" in getattr(b, "_binned", {}):  # single-scope: the kept boxes hold the faces' tight ones
+                kept = b._binned["fc"][1]
+                corners = before[b._shadow["tri"]]
+                reach = b.shadow_reach(sim.state)
+                assert np.all(kept["fc_lo"] <= corners.min(axis=1) - reach)
+                assert np.all(kept["fc_hi"] >= corners.max(axis=1) + reach)
         runs[skin] = (sim.state.position.copy(), len(calls))
     (every, n_every), (kept, n_kept) = runs.values()
     assert np.array_equal(every, kept)

@@ -37,10 +37,16 @@ def test_second_experiment_and_friction_are_stated_before_any_run():
     for series in ("ko_experiment", "ko_mps"):
         T, Z = ref[series]
         assert np.all(np.diff(T) > 0) and np.all(np.diff(Z) > 0) and np.all(Z - 1 <= 2 * T + 0.01)
-    # the floor's skin friction: Blasius on the hydraulic diameter a at the experiment's front speed
-    re = 1.32 * math.sqrt(2 * db.G * 0.05715) * 0.05715 / 1.0e-6
-    assert db.FRICTION == pytest.approx(0.079 * re ** -0.25, rel=1e-12)
-    assert 4e3 < re < 1e5 and 0.004 < db.FRICTION < 0.006  # within the law's range; a smooth wall's value
+    # the floor's skin friction: Blasius on the hydraulic diameter 4h, h Ritter's mean depth
+    # downstream of the dam (h0 (2 - s)^2 / 9 averaged over 0 < s < 2: 4 h0 / 27, h0 = 2a), at the
+    # experiment's front speed
+    a = 0.05715
+    s = np.linspace(0.0, 2.0, 200001)
+    h = float(np.mean((2 * a) * (2 - s) ** 2 / 9))  # the mean over an even grid of s
+    assert h == pytest.approx(8 * a / 27, rel=1e-4)
+    re = 1.32 * math.sqrt(2 * db.G * a) * 4 * h / 1.0e-6
+    assert db.FRICTION == pytest.approx(0.079 * re ** -0.25, rel=1e-4)
+    assert 4e3 < re < 1e5 and db.FRICTION == pytest.approx(0.0045, abs=5e-5)  # within the law's range
     full = db.plan(quick=False)
     assert [(n, e) for n, _, e, f in full if f] == [(db.SENSITIVITY_N, db.RESTITUTION)] * len(db.SEEDS)
     assert all(f == 0 for *_, f in db.plan(quick=True))

@@ -50,8 +50,10 @@ def test_a_ball_sliding_on_a_face_decelerates_as_the_quadratic_law_says(cf):
         assert abs(v[1]) < 1e-12 and abs(v[2]) < 1e-9  # tangential: it neither lifts nor pushes the ball sideways
     assert sim.state.position[ball][0, 2] == pytest.approx(R - 9.81 * sim.state.mass[ball][0] / 1e4, rel=1e-3)
     from fisxkit_plugins.kernels import wall_friction
-    limit = wall_friction.time_step(sim.state, {}, {})["wall friction"]
-    assert limit == pytest.approx(4 * R / (cf * np.abs(sim.state.velocity[ball]).max() * np.sqrt(3)), rel=1e-12)
+    # explicit stability of the linearised drag, dv/dt = -(C_f / 4r) |v| v: rate C_f v / (2r),
+    # stable below 4r / (C_f v); |v_t| may be twice the fastest speed against a moving wall
+    limit = wall_friction.time_step(sim.state, {}, {})["friction"]
+    assert limit == pytest.approx(0.5 * 4 * R / (cf * np.linalg.norm(sim.state.velocity[ball][0])), rel=1e-12)
 
 
 def test_a_ball_sliding_along_a_cylinder_decelerates_by_the_same_law():
@@ -64,6 +66,44 @@ def test_a_ball_sliding_along_a_cylinder_decelerates_by_the_same_law():
     t = sim.state.time
     assert sim.state.position[ball][0, 2] == pytest.approx(rest, abs=1e-9)
     assert sim.state.velocity[ball][0, 0] == pytest.approx(2.0 / (1 + 0.01 * 2.0 * t / (4 * R)), rel=2e-5)
+
+
+def test_the_stress_is_the_fluids_own_whatever_the_walls_mass():
+    """The same ball on a free, light triangle and on a fixed one: the same friction force at
+    the first contact step (the particle's mass m_A, not the pair's reduced mass)."""
+    forces = []
+    for fixed in ("true", "false"):
+        sim = _slide(fixed=fixed, gravity="", balls="[[0, 0, 0.0095]]", wall=", skin_friction: 0.01")
+        sim.backend.forces(sim.state)
+        forces.append(sim.state.force[3].copy())
+    assert forces[0][0] < 0
+    np.testing.assert_allclose(forces[1][0], forces[0][0], rtol=1e-12)
+
+
+def test_two_cylinders_sliding_past_each_other_feel_no_wall_friction():
+    """The law is a particle's against geometry: crossing rods in contact, sliding, exert the
+    same forces with and without it."""
+    out = []
+    for friction in ("wall-friction: {skin_friction: 0.5}", ""):
+        sim = scene(f"""
+            scene: {{name: rods}}
+            integrator: {{step: fixed, dt: 1.0e-4}}
+            materials: {{rod: {{radius: 0.05, mass: 1.0}}}}
+            nodes:
+              - {{name: a, kind: particles, material: rod, points: [[-1, 0, 0], [1, 0, 0]], cylinders: [[0, 1]],
+                 velocities: [[1, 0, 0], [1, 0, 0]]}}
+              - {{name: b, kind: particles, material: rod, points: [[0.2, -1, 0.095], [0.2, 1, 0.095]],
+                 cylinders: [[0, 1]], velocities: [[0, 1, 0], [0, 1, 0]]}}
+            dynamics:
+              repulsion: {{stiffness: 1.0e5, restitution: 1.0}}
+              cylinder-cylinder: {{}}
+              cylinder: {{}}
+              {friction}
+            """)
+        sim.backend.forces(sim.state)
+        out.append(sim.state.force.copy())
+    assert np.abs(out[1]).max() > 0  # they touch
+    np.testing.assert_array_equal(out[0], out[1])
 
 
 def test_a_wall_without_skin_friction_lets_the_ball_slide_freely():
@@ -102,6 +142,7 @@ def test_a_ball_dragging_a_free_face_conserves_momentum():
 
 
 def test_wall_friction_without_faces_or_cylinders_is_refused():
-    with pytest.raises(SceneError, match=r"'wall-friction' acts only through faces and cylinders, and none is "
-                                         r"declared, so it would do nothing"):
-        _slide(geometry="")
+    for geometry in ("", "cylinder-cylinder: {}"):  # between two cylinders the law does not act
+        with pytest.raises(SceneError, match=r"'wall-friction' acts only through faces and cylinders, and none is "
+                                             r"declared, so it would do nothing"):
+            _slide(geometry=geometry, floor="[[-1, 0, -0.002], [3, 0, -0.002]], cylinders: [[0, 1]]")

@@ -149,7 +149,7 @@ class SingleScope(Backend):
             if cached is None or cached[0] != grid:
                 if corners is None:
                     corners = (state.position if pos is None else pos)[self._shadow[verts]]
-                margin = 0.0 if static else GEOMETRY_SKIN * reach
+                margin = 0.0 if static or pos is not None else GEOMETRY_SKIN * reach  # explicit: binned each call
                 lo, hi = corners.min(axis=1) - reach - margin, corners.max(axis=1) + reach + margin
                 start, items, ranges = bin_boxes(self.cells, lo - slack, hi + slack)
                 cached = self._binned[prefix] = (grid, {f"{prefix}_start": start, f"{prefix}_items": items,

@@ -54,7 +54,7 @@ INTEGRATOR = (
     Param("scale", "float", 0.01, doc="fisx: factor applied to the paper's reciprocal", min=0, open_min=True),
     Param("safety", "float", 0.2, doc="cfl: factor applied to every limit", min=0, open_min=True),
     Param("criteria", "list", None, doc="cfl: the limits to use (default all that apply): speed, force, and "
-          "those of the declared dynamics (contact, binder, viscous, damping, thermal)"),
+          "those of the declared dynamics (contact, binder, viscous, damping, thermal, friction)"),
     Param("dt_min", "float", 1e-9, "s", "fisx, cfl: a step below this is a collapse and stops the run",
           min=0, open_min=True),
     Param("max_move", "float", 2.0, "radii", "stop the run if a particle moves more than this many of its "
@@ -291,10 +291,10 @@ def validate(text: str, file: str = "<scene>", registry=None, lines=True) -> Sce
                     for other in dynamics):
                 c.add(("dynamics", name), "dynamics", name,
                       f"no declared dynamic acts through shadow particles, so {name!r} would do nothing; declare "
-                      f"one that does (repulsion, viscosity, thermal, pair-damping)")
+                      f"one that does (repulsion, viscosity, thermal, pair-damping, wall-friction)")
             elif spec.form == "pair" and not spec.between_particles and not any(
                     reg.get("dynamic", other).form == "shadow" and reg.get("dynamic", other).phase == spec.phase
-                    for other in dynamics):
+                    and other != "cylinder-cylinder" for other in dynamics):
                 c.add(("dynamics", name), "dynamics", name,
                       f"{name!r} acts only through faces and cylinders, and none is declared, so it would do "
                       f"nothing; declare 'face' or 'cylinder' (with a node that makes them) or remove it")

@@ -150,10 +150,11 @@ def smooth_wall_friction(a: float = A_EXPERIMENT) -> float:
     the experiment (a = 2.25 in), fixed before any run: the Blasius law C_f = 0.079 Re^(-1/4) of
     smooth channels (valid 4e3 < Re < 1e5), Re = u D / nu on the hydraulic diameter D = 4h of a
     layer of depth h, taken at the experiment's front speed u = 1.32 sqrt(2 g a) (Table 2's dZ/dT)
-    and the depth h = a / 4 of the surge behind the front (its mean over the run out to Z = 4, by
-    the shallow-water profile); about 0.005 (0.0047 at a = 2.25 in)."""
+    and the mean depth of the surge downstream of the dam in Ritter's solution, h = 4 h0 / 27 =
+    8a / 27 (h = h0 (2 - x / (c0 t))^2 / 9 for 0 < x < 2 c0 t); 0.0045 at a = 2.25 in. An
+    order-of-magnitude value: the law is a steady channel's, the surge is developing and unsteady."""
     u = 1.32 * math.sqrt(2 * G * a)
-    re = u * a / NU  # D = 4h = a
+    re = u * 4 * (8 * a / 27) / NU
     return 0.079 * re ** -0.25
 
 
@@ -369,7 +370,9 @@ def ensemble(runs: list, ref=None) -> dict:
             "tau": tr[hsel], "H_table": hr[hsel], "H_mean": heights.mean(axis=0),
             "height_errors": heights.mean(axis=0) - hr[hsel],
             "height_max": float(np.max(np.abs(heights.mean(axis=0) - hr[hsel]))),
-            "speed": float(np.mean([r["speed"] for r in runs])), "ritter_margin": min(r["ritter_margin"] for r in runs),
+            "speed": float(np.mean([r["speed"] for r in runs])),
+            "speed_se": float(np.std([r["speed"] for r in runs], ddof=1) / math.sqrt(len(runs))) if len(runs) > 1 else 0.0,
+            "ritter_margin": min(r["ritter_margin"] for r in runs),
             "energy_lost_T3": float(np.mean([s["energy_lost"] for s in at3])),
             "ahead_T3": max(s["ahead"] for s in at3),
             "escaped": max(r["escaped"] for r in runs), "count_change": max(r["count_change"] for r in runs),
@@ -539,7 +542,8 @@ def _markdown(main, extra, ref, quick, bound, passed) -> str:
              "as in the experiment;",
              "- no attraction: water's surface tension is negligible here (Bond number rho g a^2 / sigma ~ 1,400); "
              "the pseudo-density force would add cohesion;",
-             "- the floor and walls are frictionless (faces push along their normal only); the experiment's were not.",
+             "- in the main runs the floor and walls are frictionless (faces push along their normal only); the "
+             "experiment's were not (a friction run below).",
              "",
              f"The column is settled behind a gate at x = a (restitution 0, {SETTLE_TIME:g} s), cut at 2a and released "
              f"from rest without the gate; semi-implicit Euler at dt = {DT_FACTOR:g} / omega of the lightest pair. "
@@ -629,34 +633,43 @@ def _markdown(main, extra, ref, quick, bound, passed) -> str:
         lines += [f"**Floor friction** at {mid['across']:.0f} across a: the `wall-friction` law on the floor and "
                   f"walls, tau = rho C_f |v|^2 / 2 on the particles touching them, at C_f = {g['friction']:.2g}: the "
                   "Blasius value of a hydraulically smooth floor at the surge's Reynolds number "
-                  f"(`smooth_wall_friction`: u = 1.32 sqrt(2 g a), depth a/4, a = 2.25 in; Re = "
-                  f"{1.32 * math.sqrt(2 * G * A_EXPERIMENT) * A_EXPERIMENT / NU:.2g}), chosen before the run, not "
-                  f"fitted. The largest front error is {100 * g['front_max']:.1f} % (without friction "
-                  f"{100 * mid['front_max']:.1f} %; standard errors {100 * g['front_se']:.1f} and "
-                  f"{100 * mid['front_se']:.1f} %), the speed dZ/dT {g['speed']:.2f} (without {mid['speed']:.2f}), "
-                  f"the front at T = {mid['T'][i84]:.2f} {_pct(g['front_errors'][i84])} (without "
-                  f"{_pct(mid['front_errors'][i84])}), and {100 * g['energy_lost_T3']:.1f} % of the released energy "
-                  "is lost by T = 3. A smooth floor's friction does not explain the lead: it acts where the surge is "
-                  "fast and thin, late, while the model already leads by T = 0.84, when the flow is slow.", ""]
+                  f"(`smooth_wall_friction`: u = 1.32 sqrt(2 g a), Ritter's mean depth 8a/27, a = 2.25 in; Re = "
+                  f"{1.32 * math.sqrt(2 * G * A_EXPERIMENT) * 32 * A_EXPERIMENT / 27 / NU:.2g}), chosen before the "
+                  f"run, not fitted (an order of magnitude: the law is a steady channel's). The largest front error is "
+                  f"{100 * g['front_max']:.1f} % (without friction {100 * mid['front_max']:.1f} %; standard errors of "
+                  f"the packings' mean {100 * g['front_se']:.1f} and {100 * mid['front_se']:.1f} %), the front at "
+                  f"T = {mid['T'][i84]:.2f} {_pct(g['front_errors'][i84])} (without {_pct(mid['front_errors'][i84])}), "
+                  f"the speed dZ/dT over 1.5 <= T <= 3 {g['speed']:.2f} +- {g['speed_se']:.2f} (without "
+                  f"{mid['speed']:.2f} +- {mid['speed_se']:.2f}; the experiment's {table_speed(ref):.2f}), and "
+                  f"{100 * g['energy_lost_T3']:.1f} % of the released energy is lost by T = 3 (without "
+                  f"{100 * mid['energy_lost_T3']:.1f} %). The largest error and the early front do not change beyond "
+                  "the packings' noise; the late speed "
+                  + ("is lower by more than twice the combined standard error: the friction slows the late surge"
+                     if mid["speed"] - g["speed"] > 2 * math.hypot(g["speed_se"], mid["speed_se"]) else
+                     "does not change by more than twice the combined standard error")
+                  + ". It cannot act on the early lead, when the flow is slow.", ""]
     T2, Z2 = ref["ko_experiment"]
     ko = T2 <= T_FRONT + 1e-12
     Tr, Zr = ref["front"]
     ko_vs_mm = np.interp(Tr[Tr <= T_FRONT + 1e-12], T2, Z2) / Zr[Tr <= T_FRONT + 1e-12] - 1.0
     mps_vs_mm = np.interp(Tr[Tr <= T_FRONT + 1e-12], *ref["ko_mps"]) / Zr[Tr <= T_FRONT + 1e-12] - 1.0
     mps_vs_ko = np.interp(T2[ko], *ref["ko_mps"]) / Z2[ko] - 1.0
-    lines += ["**A second experiment, and what 5 % asks.** Koshizuka & Oka (1996) filmed the same column (n^2 = 2) "
-              "and simulated it with their incompressible MPS particle method (both as digitised in PySPH, "
-              "`examples/db_exp_data.py`; the paper was not consulted). Their experiment differs from Table 2 by "
-              f"{_pct(ko_vs_mm.min())} to {_pct(ko_vs_mm.max())} for T <= 3 (ahead early, behind late): two "
-              "experiments of one column disagree by more than the 5 % asked of the model. Their MPS simulation "
-              f"leads Table 2 by up to {_pct(mps_vs_mm.max())} and their own experiment by up to "
-              f"{_pct(mps_vs_ko.max())}: an established particle method with an instant release and no floor "
-              "friction leads the experiments as this model does, and by more. Against Koshizuka & Oka's "
-              "experiment this model's largest error for T <= 3 is "
+    rest_ko = ", ".join(f"{100 * g['ko_max']:.1f} % at restitution {g['restitution']:g}, {g['across']:.0f} across"
+                        for g in extra if not g["friction"])
+    lines += ["**A second experiment.** Koshizuka & Oka (1996) filmed a column of the same shape (n^2 = 2) and "
+              "simulated it with their MPS particle method (both as digitised in PySPH, `examples/db_exp_data.py`; "
+              "the paper was not consulted, nor its column's size). Their experiment differs from Table 2 by "
+              f"{_pct(ko_vs_mm.min())} to {_pct(ko_vs_mm.max())} for T <= 3 (ahead early, behind late): the two "
+              "experiments disagree by more than the 5 % asked of the model. Their MPS simulation leads Table 2 by up "
+              f"to {_pct(mps_vs_mm.max())} and their own experiment by up to {_pct(mps_vs_ko.max())}. Against "
+              "Koshizuka & Oka's experiment this model's largest error for T <= 3 is "
               + ", ".join(f"{100 * g['ko_max']:.1f} %" for g in main) + " at "
-              + ", ".join(f"{g['across']:.0f}" for g in main) + " across a. We read the 5 % target against "
-              "Martin & Moyce as out of reach for an instantly released model without fitting what the experiments "
-              "do not report (the dam's removal): the case reports the error and keeps the bound as stated.", ""]
+              + ", ".join(f"{g['across']:.0f}" for g in main) + " across a"
+              + (f" ({rest_ko}: dashpots thousands of times as viscous as water)" if rest_ko else "")
+              + ". At restitution 1 the model lies ahead of both experiments, and further ahead at finer "
+              "resolution. What would bring it onto one of them, the dam's removal (which neither table reports) or "
+              "a dissipation far beyond water's, would be fitted to that experiment, not measured: the case reports "
+              "the error and keeps the 5 % bound as stated.", ""]
     late = fin["height_errors"][len(fin["height_errors"]) // 2:]
     i84 = int(np.argmin(np.abs(fin["T"] - 0.84)))
     lines += ["**Where the model stops being valid.** The particles are an inviscid fluid released instantly, on a "

@@ -13,7 +13,7 @@ with nearest-neighbour distance s), the sum over the neighbours j within the rea
 radii), dx_j their offset along the gradient. C is a pure number of the lattice: 9 for the 26
 neighbours of a cubic lattice with 1.73 < 4 r / s <= 2 (the block's default spacing 2 r is the
 upper end: the 6 neighbours at 2 s sit exactly on the reach and are out, d < reach being
-strict and the thermal law's reach 1e-9 short of 4r, so that round-off cannot bring them in;
+strict and the thermal law's reach 1e-5 short of 4r, so that round-off cannot bring them in;
 measured here, see the report), 13 with the 2 s shell (2 < 4 r / s <= 2.24). The
 diffusivity is alpha = k / (rho c_p) = k V / c, c the particle's heat capacity (J/K).
 
@@ -41,6 +41,8 @@ from pathlib import Path
 
 import numpy as np
 import yaml
+
+from fisxkit_plugins.kernels.thermal import ON_REACH
 
 from . import SCENES, Result, write_csv
 
@@ -79,14 +81,13 @@ def _volume_fraction(packing: str) -> float:
 
 
 def lattice_moment(reach_over_spacing: float, packing: str = "cubic") -> float:
-    """sum_j (dx_j / s)^2 over the lattice neighbours j with |p_j - p_i| < reach (strictly; a
-    shell within 1e-9 of the reach is out, as the engine's d < reach decides in exact
-    arithmetic), for a lattice of spacing s (``hex``: face-centred cubic, nearest-neighbour
+    """sum_j (dx_j / s)^2 over the lattice neighbours j with |p_j - p_i| < reach (1 - ON_REACH),
+    the engine's thermal reach (a shell on the reach is out), for a lattice of spacing s (``hex``: face-centred cubic, nearest-neighbour
     distance s, cube-aligned as the block generator makes it). Pure Python."""
     rho = float(reach_over_spacing)
     if not rho > 0:
         raise ValueError(f"reach_over_spacing must be > 0, got {rho}")
-    limit = rho * rho * (1.0 - 1e-9)
+    limit = (rho * (1.0 - ON_REACH)) ** 2
     total = 0.0
     if packing == "cubic":
         m = int(rho) + 1
@@ -317,7 +318,7 @@ def measure(setting: dict) -> dict:
 
 
 def _shell_sites(rho, packing):
-    limit = rho * rho * (1.0 - 1e-9)
+    limit = (rho * (1.0 - ON_REACH)) ** 2
     m = int(rho * (math.sqrt(2.0) if packing == "hex" else 1.0)) + 1
     for i in range(-m, m + 1):
         for j in range(-m, m + 1):
@@ -465,10 +466,10 @@ def _markdown(rows, quick, summary) -> str:
               f"{'equals' if summary['lattice_sum'] else 'does NOT equal'} the engine's network moment of an "
               "interior particle of a 9-spacing cube (to 1e-6) in every setting. alpha is linear in g and in "
               "1/c, and k scales as 1/s at a fixed 4r/s (`small`), as the law says."), ""]
-    for r in (r for r in rows if r["shell_clearance"] < 1e-6):
+    for r in (r for r in rows if r["shell_clearance"] < ON_REACH):
         lines += [(f"`{r['setting']}` puts a lattice shell on the reach (4r/s = {r['reach_over_spacing']:.3f}, "
                   f"clearance {r['shell_clearance']:.1e}): the cubic block's default spacing (2 r). The thermal law's "
-                  "reach is 1e-9 (relative) short of 2 (r_A + r_B), so the pairs at exactly 2s are out whatever the "
+                  f"reach is {ON_REACH:g} (relative) short of 2 (r_A + r_B), so the pairs at exactly 2s are out whatever the "
                   "round-off of their positions (before, round-off decided pair by pair and the bar conducted 12 % "
                   "off, unevenly): the network is uniform along the bar (the plane means of sum_j dx_ij^2 differ by "
                   f"{100 * r['network_uniformity']:.2g} %) and the bar conducts {100 * r['moment_error']:+.2f} % off "

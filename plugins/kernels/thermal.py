@@ -11,13 +11,15 @@ def constants(params):
     return {"hold_fixed": 1.0 if params["hold_fixed"] else 0.0}
 
 
-ON_REACH = 1e-9  # a pair within this relative distance of the reach is out, whatever the round-off
+ON_REACH = 1e-5  # a pair within this relative distance of the reach is out, whatever the round-off
 
 
 def reach(radius_i, radius_j):
     """2 (r_A + r_B), less ON_REACH of it: the law is a step at the reach, so a lattice whose shell
     lies on it (a cubic block at its default spacing 2r: the 2s shell at 4r) would couple pair by
-    pair as the positions' round-off falls; the pairs there are consistently out (d < reach, strict)."""
+    pair as the positions' round-off falls; the pairs there are consistently out (d < reach,
+    strict). 1e-5 also covers ``precision: float32`` copies (round-off 6e-8 of a coordinate)
+    within about 80 reaches of the origin; a lattice compressed onto the reach is physics."""
     return 2.0 * (radius_i + radius_j) * (1.0 - ON_REACH)
 
 
