@@ -139,17 +139,16 @@ class SingleScope(Backend):
                 continue
             cached = self._binned.get(prefix)
             static = self._static_geometry[verts]
-            corners = None
-            if cached is not None and cached[0] == grid and not static:
-                corners = (state.position if pos is None else pos)[self._shadow[verts]]
-                # rows named by explicit positions (multi-scope's) may not be the same particles
-                if pos is not None or cached[2].shape != corners.shape or \
-                        np.abs(corners - cached[2]).max(initial=0.0) > cached[3]:
-                    cached = None
-            if cached is None or cached[0] != grid:
+            rows = state.position if pos is None else pos
+            corners = None if static else rows[self._shadow[verts]]
+            # moving geometry is kept only over the state's own rows (multi-scope passes others)
+            kept = cached is not None and cached[0] == grid and (static or (
+                pos is None and cached[2].shape == corners.shape
+                and np.abs(corners - cached[2]).max(initial=0.0) <= cached[3]))
+            if not kept:
                 if corners is None:
-                    corners = (state.position if pos is None else pos)[self._shadow[verts]]
-                margin = 0.0 if static or pos is not None else GEOMETRY_SKIN * reach  # explicit: binned each call
+                    corners = rows[self._shadow[verts]]
+                margin = 0.0 if static or pos is not None else GEOMETRY_SKIN * reach
                 lo, hi = corners.min(axis=1) - reach - margin, corners.max(axis=1) + reach + margin
                 start, items, ranges = bin_boxes(self.cells, lo - slack, hi + slack)
                 cached = self._binned[prefix] = (grid, {f"{prefix}_start": start, f"{prefix}_items": items,
