@@ -296,10 +296,10 @@ def _emit_shadow(w, d, plan, ph, kind):
         weights = ["wa", "tt"]
     emit_separation(w, d, "px", "py", "pz", "sh2")
     if faces:
-        w(d, "if not _face_counts(f, region, xi, yi, zi, px, py, pz, tri, fv_start, fv_items, s_position, rank):")
+        w(d, "if not _face_counts(f, wa, wb, wc, xi, yi, zi, tri, fv_start, fv_items, s_position, rank):")
         fallback = f"_normal({coords})"
     else:
-        w(d, "if not _seg_counts(f, region, xi, yi, zi, px, py, pz, seg, sv_start, sv_items, s_position, rank):")
+        w(d, "if not _seg_counts(f, tt, xi, yi, zi, seg, sv_start, sv_items, s_position, rank):")
         fallback = "(1.0, 0.0, 0.0)"
     w(d + 1, "continue")
     _emit_contact(w, d, plan, ph, None, None, ranks, weights, fallback)

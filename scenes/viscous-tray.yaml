@@ -1,10 +1,11 @@
 # The paper's Fig. 26, a viscosity test: a 5 x 5 emitter pours 2,500 particles of a viscous
 # fluid (5 N s/m) into a tray of faces, where it spreads over the floor and piles up into a
-# mound, 0.21 m high under the nozzle and 0.13 m at the walls after 6 s. A thin fluid
-# (viscosity 0.1) poured the same way splashes and runs out faster: after 0.8 s the median
-# distance of the fluid on the floor from the nozzle's axis is 0.36 m against 0.21 m
-# (tests/test_gallery_structures.py runs both). Nothing leaves the tray.
-# Full run (120 frames, 6 s): 55 s on 2 cores.
+# mound: after 6 s the highest fluid centre within 5 cm of the nozzle's axis is at 0.20 m,
+# within 5 cm of the walls at 0.13 m. A thin fluid (viscosity 0.1) poured the same way
+# splashes and runs out faster: after 0.8 s the median distance of the fluid on the floor
+# from the nozzle's axis is 0.27 m against 0.20 m (tests/test_gallery_structures.py runs
+# both). Nothing leaves the tray.
+# Full run (120 frames, 6 s): 20 s of steps on 2 cores.
 scene:
   name: viscous-tray
   description: A 5 x 5 emitter pours 2,500 particles of a viscous fluid into a tray, a viscosity test.

@@ -144,7 +144,9 @@ def test_viscous_fluid_spreads_slower_and_stays_in_the_tray():
         assert np.isclose(s.mass[fluid].sum(), 525 * 1000 * 4 / 3 * np.pi * 0.02 ** 3)
         assert np.all((np.abs(p[:, :2]) < 0.5).all(axis=1) & (p[:, 2] > 0))  # mass kept in the tray
         spread[name] = floor_spread(sim)
-    assert spread["thin"] > 1.5 * spread["thick"]     # the thin fluid runs out faster
+    # the thin fluid runs out faster: 0.27 against 0.20 m (0.36 against 0.21 while the emitter's
+    # diagonal columns, exactly above the floor's diagonal edges, were pushed by both faces)
+    assert spread["thin"] > 1.25 * spread["thick"]
     emitter = thick.config.controllers[0][1]
     assert (emitter["nx"], emitter["ny"], emitter["max_particles"]) == (5, 5, 2500)  # the paper's counts
 

@@ -136,12 +136,46 @@ def test_contact_ownership_on_a_folded_mesh_against_its_definition():
             counted, nearest = [], []
             for f in range(len(tri)):
                 x, y, z, wa, wb, wc, region = sh.closest_on_triangle(*q, *pos[tri[f, 0]], *pos[tri[f, 1]], *pos[tri[f, 2]])
-                mine = sh.face_counts(f, region, *q, x, y, z, tri, start, items, pos, rank)
+                mine = sh.face_counts(f, wa, wb, wc, *q, tri, start, items, pos, rank)
                 assert mine == _owner_reference(f, region, q, tri, pos), (q, f, region)
                 counted.append(mine)
                 nearest.append(np.linalg.norm(q - (x, y, z)))
             closest = np.flatnonzero(np.isclose(nearest, min(nearest), rtol=0, atol=1e-12))
             assert sum(counted[f] for f in closest) == 1, q  # the nearest point is pushed once
+
+
+def test_a_point_above_a_lattice_edge_or_vertex_counts_once():
+    """A flat mesh on a lattice (the terrain's: spacing 0.1, corners at -2.05, both diagonals)
+    and points exactly above its vertices, edges and diagonals: round-off puts such a point
+    inside a face or two by 1e-16, yet the mesh counts exactly one contact; so does a chain of
+    segments at its joints."""
+    n, h = 6, 0.1
+    grid = np.array([[-2.05 + h * i, -2.05 + h * j, 0.0] for j in range(n) for i in range(n)])
+    tri = []
+    for j in range(n - 1):
+        for i in range(n - 1):
+            a, b, c, d = i + n * j, i + 1 + n * j, i + 1 + n * (j + 1), i + n * (j + 1)
+            tri += [[a, b, c], [a, c, d]] if (i + j) % 2 else [[a, b, d], [b, c, d]]
+    tri = np.array(tri)
+    rank = np.arange(len(grid))
+    order = np.argsort(tri.ravel(), kind="stable")
+    start = np.searchsorted(tri.ravel()[order], np.arange(len(grid) + 1))
+    items = (order // 3).astype(np.int64)
+    ks = np.arange(1, 2 * (n - 1)) / 2.0  # vertices and edge midpoints of the interior, in spacings
+    points = [(-2.05 + h * x, -2.05 + h * y, z) for x in ks for y in ks for z in (0.04, 0.01, -0.03)]
+    for q in points:
+        counted = sum(sh.face_counts(f, *sh.closest_on_triangle(*q, *grid[tri[f, 0]], *grid[tri[f, 1]], *grid[tri[f, 2]])[3:6],
+                                     *q, tri, start, items, grid, rank) for f in range(len(tri)))
+        assert counted == 1, q
+    chain = np.array([[0.1 * k - 2.05, 0.3 * k - 0.7, 0.0] for k in range(6)])
+    seg = np.array([[k, k + 1] for k in range(5)])
+    order = np.argsort(seg.ravel(), kind="stable")
+    start = np.searchsorted(seg.ravel()[order], np.arange(len(chain) + 1))
+    items = (order // 2).astype(np.int64)
+    for q in chain[1:-1] + (0.0, 0.0, 0.04):
+        counted = sum(sh.segment_counts(k, sh.closest_on_segment(*q, *chain[seg[k, 0]], *chain[seg[k, 1]])[3], *q, seg, start, items,
+                                        chain, np.arange(len(chain))) for k in range(len(seg)))
+        assert counted == 1, q
 
 
 def test_free_triangle_struck_by_a_particle_conserves_momentum():

@@ -9,20 +9,27 @@ answer is 0 (interior), 1, 2, 3 (edges ab, bc, ca) or 4, 5, 6 (vertices a, b, c)
 the barycentric coordinates of the point. Contact ownership: a contact on an edge or vertex
 shared by several faces of a mesh counts once, for the lowest-numbered face among those whose
 own closest point is that same point; if any sharing face has a closer point of its own, that
-face's contact is the mesh's contact and this one does not count.
+face's contact is the mesh's contact and this one does not count. Which feature a point is on
+is read from its weights with a tolerance (``feature``), so round-off never makes two faces
+both count a point above their shared edge, nor neither.
+
+Every function here is compiled with fast math: numba gives a function first compiled inside
+a fast-math kernel that kernel's flags, and keeps them (numba issue 7168), so without its own
+the same call would round one way or the other depending on what compiled it first.
 """
 import math
 
 from numba import njit
 
 EPS = 1e-300
+ON_EDGE = 1e-9  # a weight (of one) this small puts a contact on the edge or vertex: round-off
 
 
 def constants(params):
     return {"self_contact": 1.0 if params["self_contact"] else 0.0}
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=True)
 def _seg(px, py, pz, ax, ay, az, bx, by, bz):
     """Closest point on segment ab: (t, x, y, z); t = 0 for a zero-length segment."""
     ex, ey, ez = bx - ax, by - ay, bz - az
@@ -34,7 +41,7 @@ def _seg(px, py, pz, ax, ay, az, bx, by, bz):
     return t, ax + t * ex, ay + t * ey, az + t * ez
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=True)
 def closest_on_segment(px, py, pz, ax, ay, az, bx, by, bz):
     """(x, y, z, t, region): region 0 interior, 4 at a (t = 0), 5 at b (t = 1)."""
     t, x, y, z = _seg(px, py, pz, ax, ay, az, bx, by, bz)
@@ -42,7 +49,7 @@ def closest_on_segment(px, py, pz, ax, ay, az, bx, by, bz):
     return x, y, z, t, region
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=True)
 def closest_on_triangle(px, py, pz, ax, ay, az, bx, by, bz, cx, cy, cz):
     """(x, y, z, wa, wb, wc, region) of the point of triangle abc closest to p."""
     abx, aby, abz = bx - ax, by - ay, bz - az
@@ -96,7 +103,7 @@ def closest_on_triangle(px, py, pz, ax, ay, az, bx, by, bz, cx, cy, cz):
     return ax + abx * v + acx * w, ay + aby * v + acy * w, az + abz * v + acz * w, 1.0 - v - w, v, w, 0
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=True)
 def closest_between_segments(p1x, p1y, p1z, q1x, q1y, q1z, p2x, p2y, p2z, q2x, q2y, q2z):
     """Parameters (s, t) of the closest points p1 + s (q1 - p1) and p2 + t (q2 - p2)
     (Ericson 5.1.9); parallel and zero-length segments handled."""
@@ -128,32 +135,27 @@ def closest_between_segments(p1x, p1y, p1z, q1x, q1y, q1z, p2x, p2y, p2z, q2x, q
     return s, t
 
 
-@njit(cache=True)
-def _same_feature(qx, qy, qz, pos, u, v, w, edge):
-    """Whether the closest point of triangle (u, v, w) (rows of ``pos``) to q is its vertex u
-    (``edge`` false) or lies on its edge uv (``edge`` true): q in that feature's Voronoi region
-    (Ericson 5.1.5's tests, boundaries included). -1 if the triangle is degenerate (no region
-    test: compare closest points instead)."""
-    ux, uy, uz = pos[u, 0], pos[u, 1], pos[u, 2]
-    ex, ey, ez = pos[v, 0] - ux, pos[v, 1] - uy, pos[v, 2] - uz
-    fx, fy, fz = pos[w, 0] - ux, pos[w, 1] - uy, pos[w, 2] - uz
-    nx, ny, nz = ey * fz - ez * fy, ez * fx - ex * fz, ex * fy - ey * fx
-    ee, ff = ex * ex + ey * ey + ez * ez, fx * fx + fy * fy + fz * fz
-    if nx * nx + ny * ny + nz * nz <= 1e-24 * (ee + ff) ** 2:
-        return -1
-    px, py, pz = qx - ux, qy - uy, qz - uz
-    d1 = ex * px + ey * py + ez * pz
-    d2 = fx * px + fy * py + fz * pz
-    if not edge:
-        return 1 if d1 <= 0.0 and d2 <= 0.0 else 0
-    d3 = d1 - ee  # e . (q - v)
-    d4 = d2 - (ex * fx + ey * fy + ez * fz)  # f . (q - v)
-    return 1 if d1 * d4 - d3 * d2 <= 0.0 else 0  # outside the triangle across uv (the projection on uv is shared)
+@njit(cache=True, fastmath=True)
+def feature(wa, wb, wc):
+    """The region of a closest point from its weights, a weight at most ``ON_EDGE`` counting as
+    zero: 0 interior, 1, 2, 3 edges ab, bc, ca, 4, 5, 6 vertices a, b, c. Round-off (of the
+    arithmetic, or of fast-math contractions) puts a point above a shared edge inside one face
+    or both by about 1e-16; from the weights, every face sharing it finds the same edge."""
+    za, zb, zc = wa <= ON_EDGE, wb <= ON_EDGE, wc <= ON_EDGE
+    if za + zb + zc == 0:
+        return 0
+    if za + zb + zc == 1:
+        return 2 if za else (3 if zb else 1)
+    return 4 if not za else (5 if not zb else 6)
 
 
-@njit(cache=True)
-def face_counts(f, region, qx, qy, qz, x, y, z, tri, vert_start, vert_faces, pos, rank):
-    """Whether face f's contact at (x, y, z) in ``region`` counts for the particle at q."""
+@njit(cache=True, fastmath=True)
+def face_counts(f, wa, wb, wc, qx, qy, qz, tri, vert_start, vert_faces, pos, rank):
+    """Whether face f's contact, at weights (wa, wb, wc) of its vertices, counts for the
+    particle at q: a contact on an edge or vertex counts unless a face sharing it finds another
+    feature of its own (a closer point), and then for the lowest-numbered face that finds the
+    same feature."""
+    region = feature(wa, wb, wc)
     if region == 0:
         return True
     if region <= 3:
@@ -162,10 +164,6 @@ def face_counts(f, region, qx, qy, qz, x, y, z, tri, vert_start, vert_faces, pos
     else:
         u = tri[f, region - 4]
         v = -1
-    ex = pos[rank[tri[f, 1]], 0] - pos[rank[tri[f, 0]], 0]
-    ey = pos[rank[tri[f, 1]], 1] - pos[rank[tri[f, 0]], 1]
-    ez = pos[rank[tri[f, 1]], 2] - pos[rank[tri[f, 0]], 2]
-    tol = 1e-18 * (ex * ex + ey * ey + ez * ez) + 1e-30
     for e in range(vert_start[u], vert_start[u + 1]):
         g = vert_faces[e]
         if g == f:
@@ -173,48 +171,46 @@ def face_counts(f, region, qx, qy, qz, x, y, z, tri, vert_start, vert_faces, pos
         if v >= 0 and tri[g, 0] != v and tri[g, 1] != v and tri[g, 2] != v:
             continue  # shares only the vertex u, not the edge uv
         a, b, c = rank[tri[g, 0]], rank[tri[g, 1]], rank[tri[g, 2]]
-        # g's other vertices: its third one (w) and, at a vertex, the two beside u
-        ru = rank[u]
-        if v >= 0:
-            rv = rank[v]
-            w = a if a != ru and a != rv else (b if b != ru and b != rv else c)
-            same = _same_feature(qx, qy, qz, pos, ru, rv, w, True)
+        ga, gb, gc, wga, wgb, wgc, rg = closest_on_triangle(
+            qx, qy, qz, pos[a, 0], pos[a, 1], pos[a, 2], pos[b, 0], pos[b, 1], pos[b, 2], pos[c, 0], pos[c, 1], pos[c, 2])
+        rg = feature(wga, wgb, wgc)
+        if rg == 0:
+            return False  # g's point is inside it: closer
+        if rg <= 3:
+            s, t = tri[g, rg - 1], tri[g, rg % 3]
+            same = v >= 0 and ((s == u and t == v) or (s == v and t == u))
         else:
-            o1, o2 = (b, c) if a == ru else ((a, c) if b == ru else (a, b))
-            same = _same_feature(qx, qy, qz, pos, ru, o1, o2, False)
-        if same < 0:  # degenerate g: its own closest point, compared
-            gx, gy, gz, wa, wb, wc, rg = closest_on_triangle(
-                qx, qy, qz, pos[a, 0], pos[a, 1], pos[a, 2], pos[b, 0], pos[b, 1], pos[b, 2], pos[c, 0], pos[c, 1], pos[c, 2])
-            same = 0 if (gx - x) ** 2 + (gy - y) ** 2 + (gz - z) ** 2 > tol else 1
-        if same == 0:
+            same = v < 0 and tri[g, rg - 4] == u
+        if not same:
             return False  # g has a closer point of its own: the contact is g's
         if g < f:
             return False  # the same point: the lowest-numbered face counts it
     return True
 
 
-@njit(cache=True)
-def segment_counts(k, region, qx, qy, qz, x, y, z, seg, vert_start, vert_segs, pos, rank):
-    """Whether segment k's contact at (x, y, z) counts: at an end shared by several segments
-    (a chain), once, for the lowest-numbered segment whose own closest point is that end."""
-    if region == 0:
+@njit(cache=True, fastmath=True)
+def segment_counts(k, t, qx, qy, qz, seg, vert_start, vert_segs, pos, rank):
+    """Whether segment k's contact at parameter t counts: at an end shared by several segments
+    (a chain), once, for the lowest-numbered segment whose own closest point is that end (a
+    parameter within ``ON_EDGE`` of an end is at it)."""
+    if ON_EDGE < t < 1.0 - ON_EDGE:
         return True
-    u = seg[k, region - 4]
+    u = seg[k, 0] if t <= ON_EDGE else seg[k, 1]
     for e in range(vert_start[u], vert_start[u + 1]):
         g = vert_segs[e]
         if g == k:
             continue
         a, b = rank[seg[g, 0]], rank[seg[g, 1]]
-        gx, gy, gz, t, rg = closest_on_segment(qx, qy, qz, pos[a, 0], pos[a, 1], pos[a, 2], pos[b, 0], pos[b, 1], pos[b, 2])
-        scale = (pos[a, 0] - pos[b, 0]) ** 2 + (pos[a, 1] - pos[b, 1]) ** 2 + (pos[a, 2] - pos[b, 2]) ** 2
-        if (gx - x) ** 2 + (gy - y) ** 2 + (gz - z) ** 2 > 1e-18 * scale + 1e-30:
+        gx, gy, gz, tg, rg = closest_on_segment(qx, qy, qz, pos[a, 0], pos[a, 1], pos[a, 2], pos[b, 0], pos[b, 1], pos[b, 2])
+        at = seg[g, 0] if tg <= ON_EDGE else (seg[g, 1] if tg >= 1.0 - ON_EDGE else -1)
+        if at != u:
             return False
         if g < k:
             return False
     return True
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=True)
 def normal(ax, ay, az, bx, by, bz, cx, cy, cz):
     """Unit normal of triangle abc ((1, 0, 0) if degenerate)."""
     ux, uy, uz = bx - ax, by - ay, bz - az
