@@ -7,8 +7,10 @@ local grid of ``nx * ny * nz`` cells starting at ``cb`` in ``cell_lo``/``cell_hi
 each cell). It adds each outer row's own share to ``own_<out>[i]`` and, in a half
 traversal, the partner's share to ``buf_<out>[j]`` and the shadow vertices' to
 ``vbuf_<out>[vslot[row]]``. ``_list_phase<P>(i0, i1, nb_start, nb_end, nb_items, scell, ...)``
-is the same body over neighbour lists (fisxkit/backends/verlet.py) instead of the stencil.
-Neither owns a parallel loop: the drivers do.
+is the same body over neighbour lists (fisxkit/backends/verlet.py) instead of the stencil,
+and over each row's own list of faces and segments (``fl_*``, ``sl_*``: those within the
+shadow reach plus the lists' skin, written by ``shadow_list_<kind>`` at every rebuild) instead
+of its cell's binning. Neither owns a parallel loop: the drivers do.
 
 * ``phase<P>`` (``single-scope``): ``_list_phase<P>`` over chunks of the sorted rows, each at
   least the lists' span long, in two colours (even chunks in parallel, then odd), writing the
@@ -37,6 +39,10 @@ def pair_sources(w, plan):
     w(0, f"_HALF = np.array({HALF_STENCIL!r}, dtype=np.int64)")
     w(0, f"_FULL = np.array({FULL_STENCIL!r}, dtype=np.int64)")
     w(0)
+    kinds = {k for ks in plan.shadows.values() for k in ks}
+    for kind in ("faces", "cylinders"):
+        if kind in kinds:
+            _shadow_list_source(w, kind)
     for phase in plan.phases:
         _phase_source(w, plan, phase)
 
@@ -67,6 +73,9 @@ class _Phase:
         if "cylinders" in self.kinds or "cylinder_pairs" in self.kinds:
             shadow += ["seg", "seg_node", "sc_start", "sc_items", "sc_ranges", "sc_lo", "sc_hi", "sv_start", "sv_items"]
         self.shadow = shadow
+        # single-scope: each sorted row's faces and segments within the shadow reach and the lists' skin
+        self.slists = (["fl_start", "fl_end", "fl_items"] if "faces" in self.kinds else []) + \
+            (["sl_start", "sl_end", "sl_items"] if "cylinders" in self.kinds else [])
         self.own = [f"own_{o.name}" for o in self.outputs]
         self.buf = [f"buf_{o.name}" for o in self.outputs] if self.half else []
         # shadow reactions go to the vertices' slots (``vslot[row]``) of ``vbuf_<out>``
@@ -123,7 +132,8 @@ def _phase_source(w, plan, phase):
 def _scope_source(w, plan, phase, ph, listed):
     """The traversal of one scope's outer rows [i0, i1): over the cells of the stencil, or
     (``listed``) over each row's neighbour list ``nb_items[nb_start[i]:nb_end[i]]``."""
-    where = ["nb_start", "nb_end", "nb_items", "scell"] if listed else ["cb", "nx", "ny", "nz", "scell", "cell_lo", "cell_hi"]
+    where = ["nb_start", "nb_end", "nb_items", "scell"] + ph.slists if listed else \
+        ["cb", "nx", "ny", "nz", "scell", "cell_lo", "cell_hi"]
     sig = ["i0", "i1"] + where + ph.data + ph.own + ph.buf + ph.vslot + ph.vbuf
     w(0, "@njit(cache=True, fastmath=True, error_model='numpy')")
     w(0, f"def _{'list' if listed else 'scope'}_phase{phase}({', '.join(sig)}):")
@@ -207,9 +217,9 @@ def _scope_source(w, plan, phase, ph, listed):
                 sign = "-=" if o.reaction == "opposite" else "+="
                 w(dd, f"buf_{o.name}[j{', ' + comp[1:] if comp else ''}] {sign} p_{o.name}{comp}")
     if "faces" in ph.kinds:
-        _emit_shadow(w, d, plan, ph, "faces")
+        _emit_shadow(w, d, plan, ph, "faces", listed)
     if "cylinders" in ph.kinds:
-        _emit_shadow(w, d, plan, ph, "cylinders")
+        _emit_shadow(w, d, plan, ph, "cylinders", listed)
     for o in ph.outputs:
         for comp in components(o.shape):
             w(d, f"own_{o.name}[i{', ' + comp[1:] if comp else ''}] += a_{o.name}{comp}")
@@ -265,25 +275,74 @@ def _emit_contact(w, d, plan, ph, i_ranks, i_weights, j_ranks, j_weights, fallba
                 w(d, f"vbuf_{o.name}[vslot[{r}]{sub}] {same} {wt} * p_{o.name}{comp}")
 
 
-def _emit_shadow(w, d, plan, ph, kind):
-    """Inside particle i's loop: contacts with the faces (or cylinders) listed in its cell.
-    Vertices are rows of the sorted arrays through ``rank`` (the identity for a tile, whose
-    tables already name its rows)."""
+def _shadow_list_source(w, kind):
+    """``shadow_list_<kind>``: for each sorted row, the faces (segments) binned in its cell,
+    not its own, whose closest point lies within ``sqrt(cut2)``, in binned order (so a phase
+    meets its contacts in the order the cell gives). ``blo``, ``bhi``: the binned items' boxes
+    (in binned order, grown to hold every such point). The ``count`` pass writes the boxes
+    holding each row into ``start[i + 1]`` (room, after the caller's cumulative sum); the
+    other writes the items from ``start[i]`` to ``end[i]``."""
+    faces = kind == "faces"
+    pre, verts = ("fc", "tri") if faces else ("sc", "seg")
+    ranks = ["ra", "rb", "rc_"] if faces else ["ra", "rb"]
+    inside = ("(xi >= blo[e, 0]) & (xi <= bhi[e, 0]) & (yi >= blo[e, 1]) & (yi <= bhi[e, 1]) & "
+              "(zi >= blo[e, 2]) & (zi <= bhi[e, 2])")
+    w(0, "@njit(parallel=True, cache=True, fastmath=True, error_model='numpy')")
+    w(0, f"def shadow_list_{kind}(spos, scell, {pre}_start, {pre}_items, blo, bhi, {verts}, rank, cut2, count, start, end, items):")
+    w(1, "for i in prange(spos.shape[0]):")
+    w(2, "xi, yi, zi = spos[i, 0], spos[i, 1], spos[i, 2]")
+    w(2, "c = scell[i]")
+    w(2, "if count:")
+    w(3, "k = 0")
+    w(3, f"for e in range({pre}_start[c], {pre}_start[c + 1]):")
+    w(4, f"k += {inside}")
+    w(3, "start[i + 1] = k")
+    w(3, "continue")
+    w(2, "p = start[i]")
+    w(2, f"for e in range({pre}_start[c], {pre}_start[c + 1]):")
+    w(3, f"if not ({inside}):")
+    w(4, "continue")
+    w(3, f"f = {pre}_items[e]")
+    for k, r in enumerate(ranks):
+        w(3, f"{r} = rank[{verts}[f, {k}]]")
+    w(3, f"if {' or '.join(f'{r} == i' for r in ranks)}:")
+    w(4, "continue")
+    coords = ", ".join(f"spos[{r}, {k}]" for r in ranks for k in range(3))
+    w(3, f"px, py, pz, {'wa, wb, wc' if faces else 'tt'}, region = {'_tri' if faces else '_seg'}(xi, yi, zi, {coords})")
+    w(3, "if (xi - px) ** 2 + (yi - py) ** 2 + (zi - pz) ** 2 < cut2:")
+    w(4, "items[p] = f")
+    w(4, "p += 1")
+    w(2, "end[i] = p")
+    w(0)
+    w(0)
+
+
+def _emit_shadow(w, d, plan, ph, kind, listed):
+    """Inside particle i's loop: contacts with the faces (or cylinders) listed in its cell or
+    (``listed``) in its own list (``fl_items[fl_start[i]:fl_end[i]]``, by distance: no
+    own face, no box test). Vertices are rows of the sorted arrays through ``rank`` (the
+    identity for a tile, whose tables already name its rows)."""
     faces = kind == "faces"
     start, items, verts = ("fc_start", "fc_items", "tri") if faces else ("sc_start", "sc_items", "seg")
-    w(d, f"for e in range({start}[cb + c], {start}[cb + c + 1]):")
+    if listed:
+        pre = "fl" if faces else "sl"
+        start, items = f"{pre}_start", f"{pre}_items"
+        w(d, f"for e in range({pre}_start[i], {pre}_end[i]):")
+    else:
+        w(d, f"for e in range({start}[cb + c], {start}[cb + c + 1]):")
     d += 1
     w(d, f"f = {items}[e]")
     names = ["va", "vb", "vc"] if faces else ["va", "vb"]
     ranks = ["ra", "rb", "rc_"] if faces else ["ra", "rb"]
     for k, (r, v) in enumerate(zip(ranks, names)):
         w(d, f"{r} = rank[{verts}[f, {k}]]")
-    w(d, f"if {' or '.join(f'{r} == i' for r in ranks)}:")
-    w(d + 1, "continue")
-    pre = "fc" if faces else "sc"
-    w(d, f"if (xi < {pre}_lo[f, 0] or xi > {pre}_hi[f, 0] or yi < {pre}_lo[f, 1] or yi > {pre}_hi[f, 1]"
-         f" or zi < {pre}_lo[f, 2] or zi > {pre}_hi[f, 2]):")
-    w(d + 1, "continue  # outside the grown box: too far")
+    if not listed:
+        w(d, f"if {' or '.join(f'{r} == i' for r in ranks)}:")
+        w(d + 1, "continue")
+        pre = "fc" if faces else "sc"
+        w(d, f"if (xi < {pre}_lo[f, 0] or xi > {pre}_hi[f, 0] or yi < {pre}_lo[f, 1] or yi > {pre}_hi[f, 1]"
+             f" or zi < {pre}_lo[f, 2] or zi > {pre}_hi[f, 2]):")
+        w(d + 1, "continue  # outside the grown box: too far")
     w(d, f"if not self_{kind} and {verts}_node[f] == node_i_:")
     w(d + 1, "continue")
     coords = ", ".join(f"s_position[{r}, {k}]" for r in ranks for k in range(3))
@@ -372,15 +431,16 @@ def _list_driver(w, plan, phase, ph, data, pairs):
     so = [f"so_{o}" for o in outs]
     vert = ["vrows"] + [f"chunk_vbuf_{o}" for o in outs] if ph.kinds else []
     bufs = [f"chunk_buf_{o}" for o in outs] if ph.half else []
-    sig = ["n", "nchunks", "chunk", "coloured", "order", "nb_start", "nb_end", "nb_items", "scell", "nx", "ny", "nz"] + \
-        ph.data + so + bufs + ph.vslot + vert + outs
+    sig = ["n", "nchunks", "chunk", "coloured", "order", "nb_start", "nb_end", "nb_items", "scell"] + ph.slists + \
+        ["nx", "ny", "nz"] + ph.data + so + bufs + ph.vslot + vert + outs
     w(0, f"ARGS_phase{phase} = {tuple(sig)!r}")
     w(0)
     w(0, "@njit(parallel=True, cache=True, fastmath=True, error_model='numpy')")
     w(0, f"def phase{phase}({', '.join(sig)}):")
     targets = ", ".join(so)
     vtargets = ", vslot, " + ", ".join(f"chunk_vbuf_{o}[k]" for o in outs) if ph.kinds else ""
-    call = (f"_list_phase{phase}(chunk[k], chunk[k + 1], nb_start, nb_end, nb_items, scell, {data}, "
+    lists = "".join(f"{a}, " for a in ph.slists)
+    call = (f"_list_phase{phase}(chunk[k], chunk[k + 1], nb_start, nb_end, nb_items, scell, {lists}{data}, "
             f"{targets}{', ' + targets if ph.half else ''}{vtargets})")
     if ph.half:
         w(1, "if coloured:")

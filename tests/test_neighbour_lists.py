@@ -11,6 +11,7 @@ from fisxkit.backends.verlet import NeighbourList, Verlet
 from fisxkit.bench import box_yaml
 from fisxkit.errors import SceneError
 from fisxkit.simulation import from_text
+from fisxkit_plugins.kernels.shadows import closest_on_triangle
 
 
 def pairs_within(pos, cut):
@@ -55,6 +56,13 @@ def test_a_list_is_stale_once_a_particle_has_moved_half_the_skin():
     assert v.stale(pos, 1.0, key=1)  # the rows changed
     moved[2, 0] = 1.01 * margin
     assert v.stale(moved, 1.0, key=0) and v.dangerous == 1
+    # the faces' lists: the shadow reach at build plus the same margin
+    v.built(pos, 1.0, key=0, shadow=0.5)
+    assert v.shadow_cutoff == pytest.approx(0.5 + margin)
+    moved[2, 0] = 0.2 * margin
+    assert not v.stale(moved, 1.0, key=0, shadow=0.5 + 0.59 * margin)
+    assert v.stale(moved, 1.0, key=0, shadow=0.5 + 0.61 * margin)  # the shadow reach grew into the skin
+    assert v.stale(moved, 1.0 - 0.5 * margin, key=0, shadow=0.5 + 0.61 * margin)  # whatever the particles' reach
 
 
 def box(n, **backend):
@@ -128,32 +136,46 @@ def test_bad_list_parameters_are_scene_problems(key, value, message):
         from_text(text, "<box>")
 
 
+@numba.njit(cache=True)
+def _unlisted_contacts(pos, tri, reach, start, end, items):
+    """(row, face) pairs within ``reach`` (a row not a vertex of the face) missing from the
+    row's list, and how many pairs are within reach."""
+    missing, within = [(0, 0)][:0], 0
+    for i in range(pos.shape[0]):
+        for f in range(tri.shape[0]):
+            a, b, c = tri[f, 0], tri[f, 1], tri[f, 2]
+            if i == a or i == b or i == c:
+                continue
+            x, y, z, wa, wb, wc, region = closest_on_triangle(pos[i, 0], pos[i, 1], pos[i, 2], pos[a, 0], pos[a, 1], pos[a, 2],
+                                                              pos[b, 0], pos[b, 1], pos[b, 2], pos[c, 0], pos[c, 1], pos[c, 2])
+            if (pos[i, 0] - x) ** 2 + (pos[i, 1] - y) ** 2 + (pos[i, 2] - z) ** 2 < reach * reach:
+                within += 1
+                if not np.any(items[start[i]:end[i]] == f):
+                    missing.append((i, f))
+    return missing, within
+
+
 def test_face_contacts_with_reused_lists_match_a_fresh_list_every_step():
     # fluid-container: the faces' reach (1.5) is below the lists' (attraction, 2.0), so the
-    # binning slack must follow the lists' margin, not the faces'; a wide skin lets the
-    # particles fall far from the cells they were sorted into before a rebuild
+    # faces' lists must keep their own margin; a wide skin lets the particles fall far from
+    # where they were listed before a rebuild. Every step, every contact is in its row's list.
     def container(**backend):
         extra = "".join(f", {k}: {v}" for k, v in backend.items())
         return from_text(box_yaml(8, "fluid-container").replace(
             "backend: {type: single-scope, threads: 0}", f"backend: {{type: single-scope{extra}}}"), "<container>")
     reused, fresh = container(skin=1.0), container(skin=1e-7)
-    slacks = []
-    bin_shadows = reused.backend._bin_shadows
-    reused.backend._bin_shadows = lambda *a, **k: slacks.append(k["slack"]) or bin_shadows(*a, **k)
+    contacts = 0
     for step in range(120):
+        before = reused.state.position.copy()  # where the step's force pass found everything
         reused.step()
         fresh.step()
         b = reused.backend
-        binning = b._binned["fc"][1]
-        pos = reused.state.position[b.cells.order]  # where the sorted rows are now
-        inside = np.all((pos[:, None, :] >= binning["fc_lo"][None]) & (pos[:, None, :] <= binning["fc_hi"][None]), axis=2)
-        listed = np.zeros((len(binning["fc_start"]) - 1, len(binning["fc_lo"])), bool)
-        cells = np.repeat(np.arange(len(listed)), np.diff(binning["fc_start"]))
-        listed[cells, binning["fc_items"]] = True
-        i, f = np.nonzero(inside)  # every face a particle is near is listed in its (build-time) cell
-        assert np.all(listed[b.cells.scell[i], f]), step
+        missing, within = _unlisted_contacts(before[b.cells.order], b.cells.rank[b._shadow["tri"]], b.shadow_reach(reused.state),
+                                             b._slists["fl_start"], b._slists["fl_end"], b._slists["fl_items"])
+        assert not missing, (step, missing[:5])
+        contacts += within
     b = reused.backend
-    assert slacks[-1] == 0.5 * (b.verlet.cutoff - b.reach(reused.state)) > 0.5 * b.verlet.skin * b.shadow_reach(reused.state)
-    assert b.describe()["neighbour_lists"]["rebuilds"] < 30
+    assert b.verlet.shadow_cutoff == pytest.approx(b.shadow_reach(reused.state) + b.verlet.skin * b.reach(reused.state))
+    assert contacts > 1000 and b.describe()["neighbour_lists"]["rebuilds"] < 30
     assert np.abs(fresh.positions - reused.positions).max() < 1e-10
     assert np.abs(fresh.velocities).max() > 1.0  # it moved: falling on the container's floor

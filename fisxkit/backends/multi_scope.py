@@ -69,7 +69,8 @@ class MultiScope(SingleScope):
         """Failure diagnosis runs on a whole (gathered) state, in one process."""
         return SingleScope(model, state, self.params) if self.comm.size > 1 else super().alone(model, state)
 
-    def field_max(self, state, name) -> float:
+    def field_max(self, state, name, rows=None) -> float:
+        # over every particle (``rows`` ignored: the vertex rows may name other ranks' copies), on every rank
         local = float(state.arrays[name].max()) if state.n else -np.inf
         value = self.comm.max(local) if self.comm.size > 1 else local
         return value if np.isfinite(value) else 0.0

@@ -55,11 +55,14 @@ class SingleScope(Backend):
         self._static_geometry = {}  # "tri"/"seg": whether every vertex is fixed
         self._binned = {}  # "fc"/"sc": (grid key, binning, vertex positions binned, their margin)
         self.kinds = {k for ks in self.plan.shadows.values() for k in ks}
+        self._listed = self.kinds & {"faces", "cylinders"}  # contacts read from each row's list
+        self._slists = {}  # fl_/sl_ start and items: each sorted row's faces and segments
         self.static = {}  # per-particle arrays the kernels read that are not state fields
         self._sorted = {}
         self._buffers = {}  # per output: its sums over the sorted rows
         self._vertices = {}  # shadows: vertex slot per sorted row, the slots' rows, per-chunk buffers
         self._rows = None  # (capacity, the tables' particle rows) the row-indexed structures were built for
+        self._vertex_rows = None  # the geometry vertices' state rows (shadows only)
         self.particles_changed(state)
         self.update_params()
 
@@ -177,25 +180,29 @@ class SingleScope(Backend):
         return state, state.local_tables()
 
     def shadow_reach(self, state) -> float:
-        """Largest distance at which a dynamic acting through shadows reaches."""
-        return self.reach(state, lambda t: t.bound.spec.shadows)
+        """Largest distance at which a dynamic acting through shadows reaches: a shadow's fields
+        (the ``_j`` side) are weighted means of its vertices', so at most their largest value
+        over the geometry's vertices."""
+        return self.reach(state, lambda t: t.bound.spec.shadows, self._vertex_rows)
 
-    def reach(self, state, which=lambda t: True) -> float:
-        """Largest interaction distance of any (selected) pair dynamic for the current radii."""
+    def reach(self, state, which=lambda t: True, j_rows=None) -> float:
+        """Largest interaction distance of any (selected) pair dynamic for the current radii
+        (the ``_j`` fields' largest values over ``j_rows`` only, where given)."""
         r = 0.0
         for t in (t for terms in self.plan.phases.values() for t in terms if which(t)):
             args = {}
             for a in t.reach_args:
                 if a[-2:] in ("_i", "_j"):
-                    args[a] = self.field_max(state, a[:-2])
+                    args[a] = self.field_max(state, a[:-2], j_rows if a[-2:] == "_j" else None)
                 else:
                     args[a] = t.bound.constants[a]
             r = max(r, float(t.bound.module.reach(**args)))
         return r
 
-    def field_max(self, state, name) -> float:
-        """The largest value of a particle field (0 without particles)."""
-        return float(state.arrays[name].max()) if state.n else 0.0
+    def field_max(self, state, name, rows=None) -> float:
+        """The largest value of a particle field, over ``rows`` where given (0 without any)."""
+        values = state.arrays[name] if rows is None else state.arrays[name][rows]
+        return float(values.max()) if len(values) else 0.0
 
     def bond_fields(self, state) -> dict:
         """The arrays the bond loops read: every field over the rows ``self._bonds`` names."""
@@ -216,19 +223,22 @@ class SingleScope(Backend):
         n = state.n
         k = self.kernels
         rc = self.reach(state)
-        if self.verlet.stale(state.position, rc, state.generation):
-            self._rebuild(state, rc)
+        sh = self.shadow_reach(state) if self._shadow else None
+        listed = sh if self._listed else None
+        rebuilt = self.verlet.stale(state.position, rc, state.generation, listed)
+        if rebuilt:
+            self._rebuild(state, rc, listed)
             t0 = self.timings.tick("neighbour lists (rebuilds)", t0)
-        # the lists hold while every particle is within (cutoff - rc) / 2 of where it was sorted
-        slack = 0.5 * max(self.verlet.cutoff - rc, 0.0)
-        shadow = self._bin_shadows(state, self.shadow_reach(state), slack=slack) if self._shadow else {}
+        # a particle is within (cutoff - rc) / 2 of where it was sorted, a vertex within as much of
+        # where it was at the rebuild: boxes grown by the whole margin hold what the rows' lists need
+        shadow = self._bin_shadows(state, sh, slack=max(self.verlet.cutoff - rc, 0.0)) if self._shadow else {}
         t0 = self.timings.tick("skin check and binning", t0)
         c = self.cells
         base = dict(n=n, nchunks=self.nchunks, chunk=self.chunk, coloured=self.coloured, order=c.order, scell=c.scell,
                     nx=c.dims[0], ny=c.dims[1], nz=c.dims[2], rc2=rc * rc, **self.constant_arrays, **shadow,
                     **self._vertices, **{f"so_{name}": buf for name, buf in self._buffers.items()},
                     **{f"chunk_buf_{name}": buf for name, buf in self._chunk_bufs.items()},
-                    **{name: state.arrays[name] for name in self.accumulators})
+                    **{name: state.arrays[name] for name in self.accumulators}, **self._slists)
         for phase, terms in self.plan.phases.items():
             gather = getattr(k, f"GATHER_phase{phase}")
             getattr(k, f"gather_phase{phase}")(c.order, *(self.static[f][:n] if f in self.static else state.arrays[f]
@@ -241,16 +251,18 @@ class SingleScope(Backend):
             t0 = self.timings.tick(self.labels[phase], t0)
         return t0
 
-    def _rebuild(self, state, rc):
+    def _rebuild(self, state, rc, shadow):
         """Sort into cells of edge reach + skin, build the lists, cut the rows into chunks at
         least a span long, give the shadow vertices their slots."""
         pos = state.position
-        self.verlet.built(pos, rc, state.generation)
+        self.verlet.built(pos, rc, state.generation, shadow)
         cutoff = self.verlet.cutoff
         self.cells.build(pos, cutoff)
         spos = pos[self.cells.order]
         for nl in self.lists.values():
             nl.build(self.cells, spos, cutoff)
+        if self._listed:
+            self._list_shadows(spos, self._bin_shadows(state, shadow, slack=cutoff - rc), shadow)
         n = len(pos)
         span = max(nl.span for nl in self.lists.values())
         self.nchunks = max(1, min(MAX_CHUNKS, n // max(span, 1)))
@@ -271,6 +283,30 @@ class SingleScope(Backend):
             for p in self.plan.shadows:
                 for o in self.plan.outputs(self.plan.phases[p]):
                     _kept(self._vertices, f"chunk_vbuf_{o.name}", (self.nchunks, len(vrows)) + tuple(o.shape))
+
+    def _list_shadows(self, spos, binning, shadow):
+        """Each sorted row's faces and segments within the shadow reach plus the skin
+        (``Verlet.shadow_cutoff``), from a binning grown by the whole skin: valid as long as
+        the particle lists."""
+        n = len(spos)
+        grow = self.verlet.shadow_cutoff - shadow  # the binned boxes are grown by the shadow reach
+        for kind, verts, prefix, out in (("faces", "tri", "fc", "fl"), ("cylinders", "seg", "sc", "sl")):
+            if kind not in self._listed:
+                continue
+            fill = getattr(self.kernels, f"shadow_list_{kind}")
+            binned = binning[f"{prefix}_items"]
+            args = (spos, self.cells.scell, binning[f"{prefix}_start"], binned,
+                    np.take(binning[f"{prefix}_lo"], binned, axis=0) - grow,
+                    np.take(binning[f"{prefix}_hi"], binned, axis=0) + grow,
+                    self._shadow[verts], self.cells.rank, self.verlet.shadow_cutoff ** 2)
+            start, end = np.zeros(n + 1, np.int64), np.empty(n, np.int64)
+            fill(*args, True, start, end, np.zeros(0, np.int32))
+            np.cumsum(start, out=start)
+            items = self._slists.get(f"{out}_items")
+            if items is None or not start[-1] <= len(items) <= 1.1 * start[-1] + 64:
+                items = np.empty(int(1.05 * start[-1]) + 16, np.int32)
+            fill(*args, False, start, end, items)
+            self._slists.update({f"{out}_start": start, f"{out}_end": end, f"{out}_items": items})
 
     def bonds_and_bodies(self, state, t0):
         """The bond loops and the body forces, on the state's rows."""

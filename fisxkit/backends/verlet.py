@@ -5,12 +5,16 @@ Built from a cell list of edge ``reach + skin``: for each sorted row every other
 of a step reads the same list, and the list is reused across steps while it stays exact: no
 particle has moved farther than half the skin since the build, and the reach has not grown
 into the skin (``reach + 2 max displacement <= reach at build + skin``, as LAMMPS checks).
+The same margin holds each row's list of faces and segments (built by the backend), as the
+shadow reach at build plus the skin.
 
 One pass writes each block of rows into a slab of fixed size (5 % above the last build's
 count); a slab that overflows is counted to its real size and the pass redone once (the first
 build always: it only counts).
 """
 from __future__ import annotations
+
+import math
 
 import numpy as np
 from numba import njit, prange
@@ -118,25 +122,30 @@ class Verlet:
     def __init__(self, skin: float):
         self.skin = skin  # a fraction of the reach
         self.cutoff = 0.0
+        self.shadow_cutoff = math.inf  # the faces' and segments' lists: the shadow reach at build + the same margin
         self.ref = np.zeros((0, 3))
         self.key = None
         self.rebuilds = self.dangerous = self.steps = 0
 
-    def stale(self, pos, reach, key) -> bool:
-        """Whether the lists must be rebuilt for positions ``pos`` and ``reach``, on rows of
-        ``key`` (the state's generation)."""
+    def stale(self, pos, reach, key, shadow=None) -> bool:
+        """Whether the lists must be rebuilt for positions ``pos``, ``reach`` and (where faces
+        or segments are listed) the shadow reach ``shadow``, on rows of ``key`` (the state's
+        generation). A particle and a face's vertices each moved at most ``move``: their
+        distance changed by at most ``2 move``."""
         self.steps += 1
         if key != self.key or len(pos) != len(self.ref):
             return True
         move = float(np.sqrt(_largest_move2(pos, self.ref)))
-        if reach + 2.0 * move <= self.cutoff:
+        room = self.cutoff - reach if shadow is None else min(self.cutoff - reach, self.shadow_cutoff - shadow)
+        if 2.0 * move <= room:
             return False
-        if move > self.cutoff - reach:
+        if move > room:
             self.dangerous += 1
         return True
 
-    def built(self, pos, reach, key):
+    def built(self, pos, reach, key, shadow=None):
         self.cutoff = reach * (1.0 + self.skin)
+        self.shadow_cutoff = math.inf if shadow is None else shadow + self.skin * reach
         if len(self.ref) != len(pos):
             self.ref = np.empty_like(pos)
         self.ref[:] = pos
