@@ -11,7 +11,7 @@ from fisxkit.backends.verlet import NeighbourList, Verlet
 from fisxkit.bench import box_yaml
 from fisxkit.errors import SceneError
 from fisxkit.simulation import from_text
-from fisxkit_plugins.kernels.shadows import closest_on_triangle
+from fisxkit_plugins.kernels.shadows import closest_on_segment, closest_on_triangle
 
 
 def pairs_within(pos, cut):
@@ -179,3 +179,60 @@ def test_face_contacts_with_reused_lists_match_a_fresh_list_every_step():
     assert contacts > 1000 and b.describe()["neighbour_lists"]["rebuilds"] < 30
     assert np.abs(fresh.positions - reused.positions).max() < 1e-10
     assert np.abs(fresh.velocities).max() > 1.0  # it moved: falling on the container's floor
+
+
+@numba.njit(cache=True)
+def _unlisted_segment_contacts(pos, seg, reach, start, end, items):
+    """As ``_unlisted_contacts``, for segments."""
+    missing, within = [(0, 0)][:0], 0
+    for i in range(pos.shape[0]):
+        for k in range(seg.shape[0]):
+            a, b = seg[k, 0], seg[k, 1]
+            if i == a or i == b:
+                continue
+            x, y, z, t, region = closest_on_segment(pos[i, 0], pos[i, 1], pos[i, 2], pos[a, 0], pos[a, 1], pos[a, 2],
+                                                    pos[b, 0], pos[b, 1], pos[b, 2])
+            if (pos[i, 0] - x) ** 2 + (pos[i, 1] - y) ** 2 + (pos[i, 2] - z) ** 2 < reach * reach:
+                within += 1
+                if not np.any(items[start[i]:end[i]] == k):
+                    missing.append((i, k))
+    return missing, within
+
+
+def test_cylinder_contacts_with_reused_lists_are_every_step_in_the_rows_lists():
+    # a free chain struck from all sides by balls fast for the skin: every contact of every step
+    # is in its row's list of segments, and the run is that of a fresh list every step
+    rng = np.random.default_rng(8)
+    balls = [[float(0.9 * x), float(0.35 * np.cos(a)), float(0.35 * np.sin(a))]
+             for x, a in zip(rng.uniform(-1, 1, 16), rng.uniform(0, 6.3, 16))]
+    speeds = [[0.0, -3 * p[1] / 0.35, -3 * p[2] / 0.35] for p in balls]
+
+    def chain(skin):
+        return from_text(f"""
+            scene: {{name: chain}}
+            time: {{frame_time: 0.01}}
+            integrator: {{step: fixed, dt: 1.0e-4}}
+            backend: {{type: single-scope, skin: {skin}}}
+            materials: {{rod: {{radius: 0.03, mass: 1.0}}, ball: {{radius: 0.05, mass: 0.2}}}}
+            nodes:
+              - {{name: rod, kind: particles, material: rod, points: [[-1, 0, 0], [-0.3, 0, 0], [0.3, 0, 0], [1, 0, 0]],
+                 cylinders: [[0, 1], [1, 2], [2, 3]]}}
+              - {{name: balls, kind: particles, material: ball, points: {balls}, velocities: {speeds}}}
+            dynamics:
+              repulsion: {{stiffness: 1.0e5, restitution: 1.0}}
+              cylinder: {{}}
+            """.replace("\n            ", "\n"), "<chain>")
+    reused, fresh = chain(1.0), chain(1e-7)
+    contacts = 0
+    for step in range(1500):
+        before = reused.state.position.copy()
+        reused.step()
+        fresh.step()
+        b = reused.backend
+        missing, within = _unlisted_segment_contacts(before[b.cells.order], b.cells.rank[b._shadow["seg"]], b.shadow_reach(reused.state),
+                                                     b._slists["sl_start"], b._slists["sl_end"], b._slists["sl_items"])
+        assert not missing, (step, missing[:5])
+        contacts += within
+    assert contacts > 300 and reused.backend.describe()["neighbour_lists"]["rebuilds"] < 300, (contacts, reused.backend.describe()["neighbour_lists"])
+    assert np.abs(fresh.positions - reused.positions).max() < 1e-10
+    assert np.abs(reused.velocities[4:, 1:]).max() > 1.0  # the balls bounced off the chain
