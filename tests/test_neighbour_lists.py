@@ -137,22 +137,43 @@ def test_bad_list_parameters_are_scene_problems(key, value, message):
 
 
 @numba.njit(cache=True)
-def _unlisted_contacts(pos, tri, reach, start, end, items):
-    """(row, face) pairs within ``reach`` (a row not a vertex of the face) missing from the
-    row's list, and how many pairs are within reach."""
+def _unlisted_contacts(pos, verts, reach, start, end, items):
+    """(row, face or segment) pairs within ``reach`` (a row not one of its vertices) missing
+    from the row's list, and how many pairs are within reach; ``verts``: the faces' vertex
+    triples or the segments' pairs."""
     missing, within = [(0, 0)][:0], 0
     for i in range(pos.shape[0]):
-        for f in range(tri.shape[0]):
-            a, b, c = tri[f, 0], tri[f, 1], tri[f, 2]
+        for f in range(verts.shape[0]):
+            a, b, c = verts[f, 0], verts[f, 1], verts[f, verts.shape[1] - 1]
             if i == a or i == b or i == c:
                 continue
-            x, y, z, wa, wb, wc, region = closest_on_triangle(pos[i, 0], pos[i, 1], pos[i, 2], pos[a, 0], pos[a, 1], pos[a, 2],
-                                                              pos[b, 0], pos[b, 1], pos[b, 2], pos[c, 0], pos[c, 1], pos[c, 2])
+            if verts.shape[1] == 3:
+                x, y, z = closest_on_triangle(pos[i, 0], pos[i, 1], pos[i, 2], pos[a, 0], pos[a, 1], pos[a, 2],
+                                              pos[b, 0], pos[b, 1], pos[b, 2], pos[c, 0], pos[c, 1], pos[c, 2])[:3]
+            else:
+                x, y, z = closest_on_segment(pos[i, 0], pos[i, 1], pos[i, 2], pos[a, 0], pos[a, 1], pos[a, 2],
+                                             pos[b, 0], pos[b, 1], pos[b, 2])[:3]
             if (pos[i, 0] - x) ** 2 + (pos[i, 1] - y) ** 2 + (pos[i, 2] - z) ** 2 < reach * reach:
                 within += 1
                 if not np.any(items[start[i]:end[i]] == f):
                     missing.append((i, f))
     return missing, within
+
+
+def _step_checking_lists(reused, fresh, steps, verts, lists):
+    """Step both runs; after each step, every contact the force pass had (the positions it
+    found) is in its row's list. Returns the contacts counted over the steps."""
+    contacts = 0
+    for step in range(steps):
+        before = reused.state.position.copy()
+        reused.step()
+        fresh.step()
+        b = reused.backend
+        missing, within = _unlisted_contacts(before[b.cells.order], b.cells.rank[b._shadow[verts]], b.shadow_reach(reused.state),
+                                             *(b._slists[f"{lists}_{k}"] for k in ("start", "end", "items")))
+        assert not missing, (step, missing[:5])
+        contacts += within
+    return contacts
 
 
 def test_face_contacts_with_reused_lists_match_a_fresh_list_every_step():
@@ -164,39 +185,12 @@ def test_face_contacts_with_reused_lists_match_a_fresh_list_every_step():
         return from_text(box_yaml(8, "fluid-container").replace(
             "backend: {type: single-scope, threads: 0}", f"backend: {{type: single-scope{extra}}}"), "<container>")
     reused, fresh = container(skin=1.0), container(skin=1e-7)
-    contacts = 0
-    for step in range(120):
-        before = reused.state.position.copy()  # where the step's force pass found everything
-        reused.step()
-        fresh.step()
-        b = reused.backend
-        missing, within = _unlisted_contacts(before[b.cells.order], b.cells.rank[b._shadow["tri"]], b.shadow_reach(reused.state),
-                                             b._slists["fl_start"], b._slists["fl_end"], b._slists["fl_items"])
-        assert not missing, (step, missing[:5])
-        contacts += within
+    contacts = _step_checking_lists(reused, fresh, 120, "tri", "fl")
     b = reused.backend
     assert b.verlet.shadow_cutoff == pytest.approx(b.shadow_reach(reused.state) + b.verlet.skin * b.reach(reused.state))
     assert contacts > 1000 and b.describe()["neighbour_lists"]["rebuilds"] < 30
     assert np.abs(fresh.positions - reused.positions).max() < 1e-10
     assert np.abs(fresh.velocities).max() > 1.0  # it moved: falling on the container's floor
-
-
-@numba.njit(cache=True)
-def _unlisted_segment_contacts(pos, seg, reach, start, end, items):
-    """As ``_unlisted_contacts``, for segments."""
-    missing, within = [(0, 0)][:0], 0
-    for i in range(pos.shape[0]):
-        for k in range(seg.shape[0]):
-            a, b = seg[k, 0], seg[k, 1]
-            if i == a or i == b:
-                continue
-            x, y, z, t, region = closest_on_segment(pos[i, 0], pos[i, 1], pos[i, 2], pos[a, 0], pos[a, 1], pos[a, 2],
-                                                    pos[b, 0], pos[b, 1], pos[b, 2])
-            if (pos[i, 0] - x) ** 2 + (pos[i, 1] - y) ** 2 + (pos[i, 2] - z) ** 2 < reach * reach:
-                within += 1
-                if not np.any(items[start[i]:end[i]] == k):
-                    missing.append((i, k))
-    return missing, within
 
 
 def test_cylinder_contacts_with_reused_lists_are_every_step_in_the_rows_lists():
@@ -223,16 +217,7 @@ def test_cylinder_contacts_with_reused_lists_are_every_step_in_the_rows_lists():
               cylinder: {{}}
             """.replace("\n            ", "\n"), "<chain>")
     reused, fresh = chain(1.0), chain(1e-7)
-    contacts = 0
-    for step in range(1500):
-        before = reused.state.position.copy()
-        reused.step()
-        fresh.step()
-        b = reused.backend
-        missing, within = _unlisted_segment_contacts(before[b.cells.order], b.cells.rank[b._shadow["seg"]], b.shadow_reach(reused.state),
-                                                     b._slists["sl_start"], b._slists["sl_end"], b._slists["sl_items"])
-        assert not missing, (step, missing[:5])
-        contacts += within
+    contacts = _step_checking_lists(reused, fresh, 1500, "seg", "sl")
     assert contacts > 300 and reused.backend.describe()["neighbour_lists"]["rebuilds"] < 300, (contacts, reused.backend.describe()["neighbour_lists"])
     assert np.abs(fresh.positions - reused.positions).max() < 1e-10
     assert np.abs(reused.velocities[4:, 1:]).max() > 1.0  # the balls bounced off the chain
