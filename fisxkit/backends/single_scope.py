@@ -56,7 +56,7 @@ class SingleScope(Backend):
         self._binned = {}  # "fc"/"sc": (grid key, binning, vertex positions binned, their margin)
         self.kinds = {k for ks in self.plan.shadows.values() for k in ks}
         self._listed = self.kinds & {"faces", "cylinders"}  # contacts read from each row's list
-        self._slists = {}  # fl_/sl_ start and items: each sorted row's faces and segments
+        self._slists = {}  # fl_/sl_ start, end and items: each sorted row's faces and segments
         self.static = {}  # per-particle arrays the kernels read that are not state fields
         self._sorted = {}
         self._buffers = {}  # per output: its sums over the sorted rows
