@@ -326,7 +326,7 @@ def _emit_shadow(w, d, plan, ph, kind, listed):
     start, items, verts = ("fc_start", "fc_items", "tri") if faces else ("sc_start", "sc_items", "seg")
     if listed:
         pre = "fl" if faces else "sl"
-        start, items = f"{pre}_start", f"{pre}_items"
+        items = f"{pre}_items"
         w(d, f"for e in range({pre}_start[i], {pre}_end[i]):")
     else:
         w(d, f"for e in range({start}[cb + c], {start}[cb + c + 1]):")
