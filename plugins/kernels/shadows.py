@@ -189,21 +189,26 @@ def face_counts(f, wa, wb, wc, qx, qy, qz, tri, vert_start, vert_faces, pos, ran
 
 
 @njit(cache=True, fastmath=True)
+def _end(seg, k, t):
+    """The vertex of segment k that parameter t is at (within ``ON_EDGE``), -1 between them."""
+    return seg[k, 0] if t <= ON_EDGE else (seg[k, 1] if t >= 1.0 - ON_EDGE else -1)
+
+
+@njit(cache=True, fastmath=True)
 def segment_counts(k, t, qx, qy, qz, seg, vert_start, vert_segs, pos, rank):
     """Whether segment k's contact at parameter t counts: at an end shared by several segments
     (a chain), once, for the lowest-numbered segment whose own closest point is that end (a
     parameter within ``ON_EDGE`` of an end is at it)."""
-    if ON_EDGE < t < 1.0 - ON_EDGE:
+    u = _end(seg, k, t)
+    if u < 0:
         return True
-    u = seg[k, 0] if t <= ON_EDGE else seg[k, 1]
     for e in range(vert_start[u], vert_start[u + 1]):
         g = vert_segs[e]
         if g == k:
             continue
         a, b = rank[seg[g, 0]], rank[seg[g, 1]]
         gx, gy, gz, tg, rg = closest_on_segment(qx, qy, qz, pos[a, 0], pos[a, 1], pos[a, 2], pos[b, 0], pos[b, 1], pos[b, 2])
-        at = seg[g, 0] if tg <= ON_EDGE else (seg[g, 1] if tg >= 1.0 - ON_EDGE else -1)
-        if at != u:
+        if _end(seg, g, tg) != u:
             return False
         if g < k:
             return False
