@@ -443,16 +443,16 @@ def _list_driver(w, plan, phase, ph, data, pairs):
     call = (f"_list_phase{phase}(chunk[k], chunk[k + 1], nb_start, nb_end, nb_items, scell, {lists}{data}, "
             f"{targets}{', ' + targets if ph.half else ''}{vtargets})")
     if ph.half:
-        w(1, "if coloured:")
-        w(2, "for colour in range(2):")
-        w(3, "for kk in prange((nchunks + 1 - colour) // 2):")
-        w(4, "k = 2 * kk + colour")
-        w(4, call)
-        w(1, "else:")
-        w(2, "for k in prange(nchunks):")
-        w(3, call.replace(f"{targets}, {targets}", f"{targets}, " + ", ".join(f"{b}[k]" for b in bufs)))
-        w(2, "for s in prange(n):")
-        _emit_chunk_sums(w, 3, ph.outputs, "chunk_buf", "s", "s")
+        w(1, "passes = 2 if coloured else 1")
+        w(1, "for colour in range(passes):")
+        w(2, "for kk in prange((nchunks + passes - 1 - colour) // passes):")
+        w(3, "k = passes * kk + colour")
+        for t, b in zip(so, bufs):  # coloured: chunks write their partners' sums directly
+            w(3, f"p_{t} = {t} if coloured else {b}[k]")
+        w(3, call.replace(f"{targets}, {targets}", f"{targets}, " + ", ".join(f"p_{t}" for t in so)))
+        w(1, "if not coloured:")
+        for o in outs:
+            w(2, f"_add_chunks(chunk_buf_{o}.reshape((nchunks, -1)), so_{o}.reshape(-1))")
     else:
         w(1, "for k in prange(nchunks):")
         w(2, call)
@@ -461,29 +461,10 @@ def _list_driver(w, plan, phase, ph, data, pairs):
         w(1, "for k in prange(nchunks):")
         w(2, f"_scope_pairs{phase}(k * m // nchunks, (k + 1) * m // nchunks, 0, 0, 0, 0, nx, ny, nz, 0, nx, 0, ny, 0, nz, "
              f"{data}{vtargets})")
-    if ph.kinds:
-        w(1, "for v in prange(vrows.shape[0]):")
-        w(2, "s = vrows[v]")
-        _emit_chunk_sums(w, 2, ph.outputs, "chunk_vbuf", "v", "s")
-    w(1, "for s in prange(n):")
-    w(2, "o = order[s]")
-    for o in ph.outputs:
-        for comp in components(o.shape):
-            sub = f", {comp[1:]}" if comp else ""
-            w(2, f"{o.name}[o{sub}] += so_{o.name}[s{sub}]")
-            w(2, f"so_{o.name}[s{sub}] = 0.0")
+    rows = "{0}.reshape(({0}.shape[0], -1))"
+    for o in outs:
+        if ph.kinds:
+            w(1, f"_add_vertex_chunks(vrows, chunk_vbuf_{o}.reshape((nchunks, vrows.shape[0], -1)), {rows.format('so_' + o)})")
+        w(1, f"_scatter_sorted(n, order, {rows.format('so_' + o)}, {rows.format(o)})")
     w(0)
     w(0)
-
-
-def _emit_chunk_sums(w, d, outputs, buf, row, target):
-    """Add row ``row`` of every chunk's buffer ``<buf>_<out>[k]``, in chunk order, to the sorted
-    sum ``so_<out>[target]``, and clear it for the next pass."""
-    for o in outputs:
-        for comp in components(o.shape):
-            sub = f", {comp[1:]}" if comp else ""
-            w(d, "acc = 0.0")
-            w(d, "for k in range(nchunks):")
-            w(d + 1, f"acc += {buf}_{o.name}[k, {row}{sub}]")
-            w(d + 1, f"{buf}_{o.name}[k, {row}{sub}] = 0.0")
-            w(d, f"so_{o.name}[{target}{sub}] += acc")

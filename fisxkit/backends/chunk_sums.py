@@ -1,0 +1,42 @@
+"""The sums every generated ``single-scope`` phase driver ends with, written once: compiled on a
+machine's first run and loaded from numba's cache by every scene after (a generated driver
+calls them; it does not carry loops of its own for them). Rows are flattened to
+``(rows, components)``; every sum adds the chunks in chunk order, so results do not depend on
+the thread count."""
+from __future__ import annotations
+
+from numba import njit, prange
+
+
+@njit(parallel=True, cache=True)
+def add_chunks(bufs, so):
+    """``so[i] += sum over k of bufs[k, i]`` (``bufs``: chunks x values), the buffers cleared."""
+    for i in prange(bufs.shape[1]):
+        acc = 0.0
+        for k in range(bufs.shape[0]):
+            acc += bufs[k, i]
+            bufs[k, i] = 0.0
+        so[i] += acc
+
+
+@njit(parallel=True, cache=True)
+def add_vertex_chunks(vrows, bufs, so):
+    """``so[vrows[v], c] += sum over k of bufs[k, v, c]``: the shadow vertices' buffers, cleared."""
+    for v in prange(vrows.shape[0]):
+        s = vrows[v]
+        for c in range(so.shape[1]):
+            acc = 0.0
+            for k in range(bufs.shape[0]):
+                acc += bufs[k, v, c]
+                bufs[k, v, c] = 0.0
+            so[s, c] += acc
+
+
+@njit(parallel=True, cache=True)
+def scatter_sorted(n, order, so, out):
+    """``out[order[s]] += so[s]`` for the ``n`` sorted rows, ``so`` cleared."""
+    for s in prange(n):
+        o = order[s]
+        for c in range(so.shape[1]):
+            out[o, c] += so[s, c]
+            so[s, c] = 0.0
