@@ -148,6 +148,12 @@ def _scope_source(w, plan, phase, ph, listed):
     for kind, index in ph.kinds.items():
         w(1, f"self_{kind} = P{index}[0] > 0.0")
     stencil = "_HALF" if ph.half else "_FULL"
+    if listed and "faces" in ph.kinds:  # room for the longest list of faces of these rows
+        w(1, "m = 1")
+        w(1, "for i in range(i0, i1):")
+        w(2, "m = max(m, fl_end[i] - fl_start[i])")
+        w(1, "fpt = np.empty((m, 6))")
+        w(1, "ffeat = np.empty(m, np.int64)")
     w(1, "for i in range(i0, i1):")
     d = 2
     w(d, "xi = s_position[i, 0]")
@@ -324,10 +330,12 @@ def _emit_shadow(w, d, plan, ph, kind, listed):
     identity for a tile, whose tables already name its rows)."""
     faces = kind == "faces"
     start, items, verts = ("fc_start", "fc_items", "tri") if faces else ("sc_start", "sc_items", "seg")
+    if listed and faces:
+        _emit_listed_faces(w, d, plan, ph)
+        return
     if listed:
-        pre = "fl" if faces else "sl"
-        items = f"{pre}_items"
-        w(d, f"for e in range({pre}_start[i], {pre}_end[i]):")
+        items = "sl_items"
+        w(d, "for e in range(sl_start[i], sl_end[i]):")
     else:
         w(d, f"for e in range({start}[cb + c], {start}[cb + c + 1]):")
     d += 1
@@ -362,6 +370,44 @@ def _emit_shadow(w, d, plan, ph, kind, listed):
         fallback = "(1.0, 0.0, 0.0)"
     w(d + 1, "continue")
     _emit_contact(w, d, plan, ph, None, None, ranks, weights, fallback)
+
+
+def _emit_listed_faces(w, d, plan, ph):
+    """Inside particle i's loop: contacts with its listed faces, in two passes. The first finds
+    every listed face's closest point (``fpt``) and its feature (``ffeat``; -1 for a face of the
+    particle's own mesh when self-contact is off); the second applies the contacts, and the
+    ownership test reads the features of the faces sharing an edge or vertex from there instead
+    of finding their closest points again (the same values: the same function of the same
+    arguments)."""
+    ranks = ["ra", "rb", "rc_"]
+    coords = ", ".join(f"s_position[{r}, {k}]" for r in ranks for k in range(3))
+    w(d, "k0 = fl_start[i]")
+    w(d, "k1 = fl_end[i]")
+    w(d, "for e in range(k0, k1):")
+    w(d + 1, "f = fl_items[e]")
+    w(d + 1, "if not self_faces and tri_node[f] == node_i_:")
+    w(d + 2, "ffeat[e - k0] = -1")
+    w(d + 2, "continue")
+    for k, r in enumerate(ranks):
+        w(d + 1, f"{r} = rank[tri[f, {k}]]")
+    w(d + 1, f"px, py, pz, wa, wb, wc, region = _tri(xi, yi, zi, {coords})")
+    for k, v in enumerate(("px", "py", "pz", "wa", "wb", "wc")):
+        w(d + 1, f"fpt[e - k0, {k}] = {v}")
+    w(d + 1, "ffeat[e - k0] = _feature(wa, wb, wc)")
+    w(d, "for e in range(k0, k1):")
+    d += 1
+    w(d, "if ffeat[e - k0] < 0:")
+    w(d + 1, "continue")
+    w(d, "f = fl_items[e]")
+    for k, r in enumerate(ranks):
+        w(d, f"{r} = rank[tri[f, {k}]]")
+    for k, v in enumerate(("px", "py", "pz", "wa", "wb", "wc")):
+        w(d, f"{v} = fpt[e - k0, {k}]")
+    emit_separation(w, d, "px", "py", "pz", "sh2")
+    w(d, "if not _face_counts_known(f, wa, wb, wc, xi, yi, zi, tri, fv_start, fv_items, s_position, rank, "
+         "fl_items, k0, k1, ffeat):")
+    w(d + 1, "continue")
+    _emit_contact(w, d, plan, ph, None, None, ranks, ["wa", "wb", "wc"], f"_normal({coords})")
 
 
 def _pairs_source(w, plan, phase, ph):

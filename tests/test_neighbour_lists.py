@@ -39,6 +39,26 @@ def test_lists_hold_exactly_the_pairs_within_the_cutoff(per_row):
             assert nl.span == max(j - i for i, j in got)
 
 
+def test_lists_leave_out_geometry_vertices_and_other_nodes_particles():
+    """With faces or cylinders, a geometry vertex meets another node's particles only through
+    its shadows: the lists hold every other pair within the cutoff, and not those."""
+    rng = np.random.default_rng(5)
+    pos = rng.uniform(0, 3, (600, 3))
+    node = rng.integers(0, 3, 600).astype(np.int32)
+    geom = np.where(rng.random(600) < 0.4, node, -1).astype(np.int64)  # some of each node are vertices
+    cells = CellList()
+    cells.build(pos, 0.7)
+    o = cells.order
+    spos, snode, sgeom = pos[o], node[o], geom[o]
+    allowed = {(i, j) for i, j in pairs_within(spos, 0.7) if snode[i] == snode[j] or (sgeom[i] < 0 and sgeom[j] < 0)}
+    assert len(allowed) < len(pairs_within(spos, 0.7))
+    for half in (True, False):
+        nl = NeighbourList(half)
+        nl.build(cells, spos, 0.7, (snode, sgeom))
+        got = {(i, int(j)) for i in range(len(pos)) for j in nl.items[nl.start[i]:nl.end[i]]}
+        assert got == ({(i, j) for i, j in allowed if j > i} if half else allowed)
+
+
 def test_a_list_is_stale_once_a_particle_has_moved_half_the_skin():
     v = Verlet(skin=0.1)
     pos = np.zeros((4, 3))

@@ -138,10 +138,33 @@ def test_contact_ownership_on_a_folded_mesh_against_its_definition():
                 x, y, z, wa, wb, wc, region = sh.closest_on_triangle(*q, *pos[tri[f, 0]], *pos[tri[f, 1]], *pos[tri[f, 2]])
                 mine = sh.face_counts(f, wa, wb, wc, *q, tri, start, items, pos, rank)
                 assert mine == _owner_reference(f, region, q, tri, pos), (q, f, region)
+                # the listed kernels' form: the features of some faces known (-1: not known)
+                known = np.array([sh.feature(*sh.closest_on_triangle(*q, *pos[tri[g, 0]], *pos[tri[g, 1]],
+                                                                     *pos[tri[g, 2]])[3:6]) if g % 2 else -1
+                                  for g in range(len(tri))])
+                listed = np.arange(len(tri), dtype=np.int64)
+                assert sh.face_counts_known(f, wa, wb, wc, *q, tri, start, items, pos, rank, listed, 0, len(tri),
+                                            known) == mine
                 counted.append(mine)
                 nearest.append(np.linalg.norm(q - (x, y, z)))
             closest = np.flatnonzero(np.isclose(nearest, min(nearest), rtol=0, atol=1e-12))
             assert sum(counted[f] for f in closest) == 1, q  # the nearest point is pushed once
+
+
+def test_ownership_reads_the_features_it_is_given():
+    """Above the shared edge of two faces: the contact counts for face 0 alone; told that face 1
+    finds its interior (a closer point), it counts for neither; told nothing, it finds it."""
+    pos = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [1, 1, 0]], float)
+    tri = np.array([[0, 1, 2], [1, 3, 2]])
+    start, items = np.array([0, 1, 3, 5, 6]), np.array([0, 0, 1, 0, 1, 1], np.int64)
+    q = (0.5, 0.5, 0.2)
+    rank = np.arange(4)
+    w = [sh.closest_on_triangle(*q, *pos[tri[f, 0]], *pos[tri[f, 1]], *pos[tri[f, 2]])[3:6] for f in (0, 1)]
+    assert [sh.face_counts(f, *w[f], *q, tri, start, items, pos, rank) for f in (0, 1)] == [True, False]
+    listed = np.array([1, 0], np.int64)
+    told = [sh.face_counts_known(0, *w[0], *q, tri, start, items, pos, rank, listed, 0, 2, np.array(feats))
+            for feats in ([0, -1], [-1, -1], [sh.feature(*w[1]), -1])]
+    assert told == [False, True, True]
 
 
 def test_a_point_above_a_lattice_edge_or_vertex_counts_once():

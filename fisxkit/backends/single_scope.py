@@ -258,9 +258,11 @@ class SingleScope(Backend):
         self.verlet.built(pos, rc, state.generation, shadow)
         cutoff = self.verlet.cutoff
         self.cells.build(pos, cutoff)
-        spos = pos[self.cells.order]
+        order = self.cells.order
+        spos = pos[order]
+        nodes = (state.arrays["node"][order], self.static["geom_node"][order]) if self.kinds else None
         for nl in self.lists.values():
-            nl.build(self.cells, spos, cutoff)
+            nl.build(self.cells, spos, cutoff, nodes)
         if self._listed:
             self._list_shadows(spos, self._bin_shadows(state, shadow, slack=cutoff - rc), shadow)
         n = len(pos)

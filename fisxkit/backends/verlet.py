@@ -1,7 +1,8 @@
 """Verlet neighbour lists with a skin over the cell-sorted rows of ``single-scope``.
 
 Built from a cell list of edge ``reach + skin``: for each sorted row every other row within
-``reach + skin`` (``half``: only the rows after it, so each pair is listed once). Every phase
+``reach + skin`` (``half``: only the rows after it, so each pair is listed once), leaving out
+the pairs no pair law may act on (a geometry vertex and a particle of another node). Every phase
 of a step reads the same list, and the list is reused across steps while it stays exact: no
 particle has moved farther than half the skin since the build, and the reach has not grown
 into the skin (``reach + 2 max displacement <= reach at build + skin``, as LAMMPS checks).
@@ -21,10 +22,12 @@ from numba import njit, prange
 
 BUILD_CHUNKS = 64  # slabs written in parallel (any number gives the same lists)
 SLACK = 1.05  # room per slab above the last build's need
+_NO_NODES = (np.zeros(0, np.int32), np.zeros(0, np.int64))  # the types of (node, geometry node): one compilation
 
 
 @njit(parallel=True, cache=True)
-def _fill(spos, scell, cell_lo, cell_hi, nx, ny, nz, cut2, half, bounds, slab, items, nb_start, nb_end, need, far):
+def _fill(spos, scell, cell_lo, cell_hi, nx, ny, nz, cut2, half, masked, snode, sgeom, bounds, slab, items, nb_start, nb_end,
+          need, far):
     nchunks = bounds.shape[0] - 1
     nxy = nx * ny
     for k in prange(nchunks):
@@ -48,6 +51,8 @@ def _fill(spos, scell, cell_lo, cell_hi, nx, ny, nz, cut2, half, bounds, slab, i
                     for j in range(j0, j1):
                         if j == i:
                             continue
+                        if masked and snode[i] != snode[j] and (sgeom[i] >= 0 or sgeom[j] >= 0):
+                            continue  # a geometry vertex and another node's particle: they meet through shadows
                         dx = xi - spos[j, 0]
                         dy = yi - spos[j, 1]
                         dz = zi - spos[j, 2]
@@ -84,8 +89,12 @@ class NeighbourList:
         self.need = np.zeros(0, np.int64)  # entries per block of rows at the last build
         self.span = 0
 
-    def build(self, cells, spos, cutoff):
+    def build(self, cells, spos, cutoff, nodes=None):
+        """``nodes``: (node, geometry node) of each sorted row, where the scene has faces or
+        cylinders: a geometry vertex is then listed only with particles of its own node."""
         n = len(spos)
+        masked = nodes is not None
+        snode, sgeom = nodes if masked else _NO_NODES
         bounds = np.linspace(0, n, min(BUILD_CHUNKS, max(n, 1)) + 1).astype(np.int64)
         rows = np.diff(bounds)
         need = np.zeros(len(rows), np.int64)
@@ -99,7 +108,7 @@ class NeighbourList:
             if not slab[-1] <= len(self.items) <= 1.1 * slab[-1]:  # grown, or shrunk by a tenth
                 self.items = np.empty(int(slab[-1]), np.int32)
             _fill(spos, cells.scell, cells.cell_start[:-1], cells.cell_start[1:], *cells.dims, cutoff * cutoff,
-                  self.half, bounds, slab, self.items, self.start, self.end, need, far)
+                  self.half, masked, snode, sgeom, bounds, slab, self.items, self.start, self.end, need, far)
             if np.all(need <= room):
                 break
             room = np.maximum(room, need)  # exact now: the second pass fits

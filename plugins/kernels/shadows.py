@@ -19,6 +19,7 @@ the same call would round one way or the other depending on what compiled it fir
 """
 import math
 
+import numpy as np
 from numba import njit
 
 EPS = 1e-300
@@ -155,6 +156,17 @@ def face_counts(f, wa, wb, wc, qx, qy, qz, tri, vert_start, vert_faces, pos, ran
     particle at q: a contact on an edge or vertex counts unless a face sharing it finds another
     feature of its own (a closer point), and then for the lowest-numbered face that finds the
     same feature."""
+    return face_counts_known(f, wa, wb, wc, qx, qy, qz, tri, vert_start, vert_faces, pos, rank, _NONE, 0, 0, _NONE)
+
+
+_NONE = np.empty(0, np.int64)
+
+
+@njit(cache=True, fastmath=True)
+def face_counts_known(f, wa, wb, wc, qx, qy, qz, tri, vert_start, vert_faces, pos, rank, faces, k0, k1, features):
+    """``face_counts``, reading the feature a sharing face g finds for q from ``features[k - k0]``
+    where ``faces[k] == g`` for some k in [k0, k1) and that value is not negative (a row's
+    listed faces, whose closest points the caller found already); any other g's is computed."""
     region = feature(wa, wb, wc)
     if region == 0:
         return True
@@ -170,10 +182,16 @@ def face_counts(f, wa, wb, wc, qx, qy, qz, tri, vert_start, vert_faces, pos, ran
             continue
         if v >= 0 and tri[g, 0] != v and tri[g, 1] != v and tri[g, 2] != v:
             continue  # shares only the vertex u, not the edge uv
-        a, b, c = rank[tri[g, 0]], rank[tri[g, 1]], rank[tri[g, 2]]
-        ga, gb, gc, wga, wgb, wgc, rg = closest_on_triangle(
-            qx, qy, qz, pos[a, 0], pos[a, 1], pos[a, 2], pos[b, 0], pos[b, 1], pos[b, 2], pos[c, 0], pos[c, 1], pos[c, 2])
-        rg = feature(wga, wgb, wgc)
+        rg = -1
+        for k in range(k0, k1):
+            if faces[k] == g:
+                rg = features[k - k0]
+                break
+        if rg < 0:
+            a, b, c = rank[tri[g, 0]], rank[tri[g, 1]], rank[tri[g, 2]]
+            ga, gb, gc, wga, wgb, wgc, _ = closest_on_triangle(
+                qx, qy, qz, pos[a, 0], pos[a, 1], pos[a, 2], pos[b, 0], pos[b, 1], pos[b, 2], pos[c, 0], pos[c, 1], pos[c, 2])
+            rg = feature(wga, wgb, wgc)
         if rg == 0:
             return False  # g's point is inside it: closer
         if rg <= 3:
