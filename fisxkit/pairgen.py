@@ -283,7 +283,8 @@ def _emit_contact(w, d, plan, ph, i_ranks, i_weights, j_ranks, j_weights, fallba
 
 def _shadow_list_source(w, kind):
     """``shadow_list_<kind>``: for each sorted row, the faces (segments) binned in its cell,
-    not its own, whose closest point lies within ``sqrt(cut2)``, in binned order (so a phase
+    not its own (neither one it is a vertex of nor, unless ``own``, one of its node), whose
+    closest point lies within ``sqrt(cut2)``, in binned order (so a phase
     meets its contacts in the order the cell gives). ``blo``, ``bhi``: the binned items' boxes
     (in binned order, grown to hold every such point). The ``count`` pass writes the boxes
     holding each row into ``start[i + 1]`` (room, after the caller's cumulative sum); the
@@ -294,7 +295,8 @@ def _shadow_list_source(w, kind):
     inside = ("(xi >= blo[e, 0]) & (xi <= bhi[e, 0]) & (yi >= blo[e, 1]) & (yi <= bhi[e, 1]) & "
               "(zi >= blo[e, 2]) & (zi <= bhi[e, 2])")
     w(0, "@njit(parallel=True, cache=True, fastmath=True, error_model='numpy')")
-    w(0, f"def shadow_list_{kind}(spos, scell, {pre}_start, {pre}_items, blo, bhi, {verts}, rank, cut2, count, start, end, items):")
+    w(0, f"def shadow_list_{kind}(spos, snode, scell, {pre}_start, {pre}_items, blo, bhi, {verts}, {verts}_node, own, rank, cut2, "
+         "count, start, end, items):")
     w(1, "for i in prange(spos.shape[0]):")
     w(2, "xi, yi, zi = spos[i, 0], spos[i, 1], spos[i, 2]")
     w(2, "c = scell[i]")
@@ -311,7 +313,7 @@ def _shadow_list_source(w, kind):
     w(3, f"f = {pre}_items[e]")
     for k, r in enumerate(ranks):
         w(3, f"{r} = rank[{verts}[f, {k}]]")
-    w(3, f"if {' or '.join(f'{r} == i' for r in ranks)}:")
+    w(3, f"if {' or '.join(f'{r} == i' for r in ranks)} or (not own and {verts}_node[f] == snode[i]):")
     w(4, "continue")
     coords = ", ".join(f"spos[{r}, {k}]" for r in ranks for k in range(3))
     w(3, f"px, py, pz, {'wa, wb, wc' if faces else 'tt'}, region = {'_tri' if faces else '_seg'}(xi, yi, zi, {coords})")

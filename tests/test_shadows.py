@@ -416,3 +416,38 @@ def test_moving_faces_are_rebinned_only_past_their_skin_and_nothing_changes(monk
     assert abs(every[:3, 2].mean()) > 0.05  # the triangle was knocked well past its boxes' growth
     if n_every:  # single-scope (multi-scope bins into tiles)
         assert n_every > 1000 and 2 <= n_kept < n_every / 10, (n_every, n_kept)
+
+
+@pytest.mark.parametrize("backend", ["single-scope", "multi-scope"])
+def test_self_contact_decides_whether_a_node_meets_its_own_faces(backend):
+    """A small triangle of a sheet's own vertices hangs 0.035 above the sheet's large triangle
+    (within the repulsion's reach 0.04): without self-contact nothing pushes it, with it the
+    face pushes it up, and switching it on during the run takes effect on the next step (the
+    rows' lists of faces, built without the node's own faces, are rebuilt)."""
+    def sheet(self_contact):
+        return scene(f"""
+            backend: {{type: {backend}}}
+            scene: {{name: sheet}}
+            time: {{frames: 1, frame_time: 0.001}}
+            integrator: {{step: fixed, dt: 1.0e-4}}
+            materials: {{m: {{radius: 0.02, mass: 1.0}}}}
+            nodes:
+              - {{name: sheet, kind: particles, material: m, faces: [[0, 1, 2], [3, 4, 5]],
+                 points: [[-1, -1, 0], [1, -1, 0], [0, 1.5, 0], [-0.1, -0.05, 0.035], [0.1, -0.05, 0.035], [0, 0.12, 0.035]]}}
+            dynamics:
+              repulsion: {{stiffness: 1.0e4}}
+              face: {{self_contact: {self_contact}}}
+            """)
+    lifted = []
+    for on in ("false", "true"):
+        sim = sheet(on)
+        sim.step()
+        lifted.append(sim.state.velocity[3:, 2].copy())
+    assert np.all(lifted[0] == 0.0)
+    np.testing.assert_allclose(lifted[1], 1.0e4 * 0.005 * 1e-4, rtol=1e-9)  # k (0.04 - 0.035) dt / m, at rest
+    sim = sheet("false")
+    for _ in range(3):
+        sim.step()
+    sim.set_params("face", self_contact=True)
+    sim.step()
+    assert np.all(sim.state.velocity[3:, 2] > 0.0)

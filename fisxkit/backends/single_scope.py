@@ -63,6 +63,7 @@ class SingleScope(Backend):
         self._vertices = {}  # shadows: vertex slot per sorted row, the slots' rows, per-chunk buffers
         self._rows = None  # (capacity, the tables' particle rows) the row-indexed structures were built for
         self._vertex_rows = None  # the geometry vertices' state rows (shadows only)
+        self._own_listed = None  # per listed kind: whether the lists hold a row's own node's geometry
         self.particles_changed(state)
         self.update_params()
 
@@ -123,8 +124,17 @@ class SingleScope(Backend):
             self._static_geometry[kind] = bool(np.all(fixed[cells]))
 
     def update_params(self):
-        """Re-read every dynamic's constants (after a controller changed them)."""
+        """Re-read every dynamic's constants (after a controller changed them); the rows' lists
+        of faces and segments are rebuilt if self-contact changed (they leave out a row's own
+        node's geometry without it)."""
         self.constant_arrays = {f"P{i}": fusion.param_array(d.constants) for i, d in enumerate(self.model.dynamics)}
+        if self._own_listed is not None and self._own_listed != self._self_contact():
+            self.verlet.key = None
+
+    def _self_contact(self) -> dict:
+        """For each listed kind, whether some phase's shadow dynamic takes self-contact."""
+        return {kind: any(self.constant_arrays[f"P{kinds[kind]}"][0] > 0.0
+                          for kinds in self.plan.shadows.values() if kind in kinds) for kind in self._listed}
 
     def _bin_shadows(self, state, reach, pos=None, slack=0.0) -> dict:
         """Faces and cylinders binned into the cells their vertex boxes, grown by the shadow
@@ -264,7 +274,7 @@ class SingleScope(Backend):
         for nl in self.lists.values():
             nl.build(self.cells, spos, cutoff, nodes)
         if self._listed:
-            self._list_shadows(spos, self._bin_shadows(state, shadow, slack=cutoff - rc), shadow)
+            self._list_shadows(spos, state.arrays["node"][order], self._bin_shadows(state, shadow, slack=cutoff - rc), shadow)
         n = len(pos)
         span = max(nl.span for nl in self.lists.values())
         self.nchunks = max(1, min(MAX_CHUNKS, n // max(span, 1)))
@@ -286,21 +296,25 @@ class SingleScope(Backend):
                 for o in self.plan.outputs(self.plan.phases[p]):
                     _kept(self._vertices, f"chunk_vbuf_{o.name}", (self.nchunks, len(vrows)) + tuple(o.shape))
 
-    def _list_shadows(self, spos, binning, shadow):
+    def _list_shadows(self, spos, snode, binning, shadow):
         """Each sorted row's faces and segments within the shadow reach plus the skin
         (``Verlet.shadow_cutoff``), from a binning grown by the whole skin: valid as long as
-        the particle lists."""
+        the particle lists. A row's own node's are left out unless some phase's shadows take
+        self-contact."""
         n = len(spos)
+        self._own_listed = self._self_contact()
         grow = self.verlet.shadow_cutoff - shadow  # the binned boxes are grown by the shadow reach
         for kind, verts, prefix, out in (("faces", "tri", "fc", "fl"), ("cylinders", "seg", "sc", "sl")):
             if kind not in self._listed:
                 continue
             fill = getattr(self.kernels, f"shadow_list_{kind}")
             binned = binning[f"{prefix}_items"]
-            args = (spos, self.cells.scell, binning[f"{prefix}_start"], binned,
+            own = self._own_listed[kind]
+            args = (spos, snode, self.cells.scell, binning[f"{prefix}_start"], binned,
                     np.take(binning[f"{prefix}_lo"], binned, axis=0) - grow,
                     np.take(binning[f"{prefix}_hi"], binned, axis=0) + grow,
-                    self._shadow[verts], self.cells.rank, self.verlet.shadow_cutoff ** 2)
+                    self._shadow[verts], self._shadow[f"{verts}_node"], own, self.cells.rank,
+                    self.verlet.shadow_cutoff ** 2)
             start, end = np.zeros(n + 1, np.int64), np.empty(n, np.int64)
             fill(*args, True, start, end, np.zeros(0, np.int32))
             np.cumsum(start, out=start)
