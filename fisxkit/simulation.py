@@ -261,6 +261,7 @@ class Simulation:
         fills again) and the integrator's kernels, so that the steps time only the steps. ``say(text)`` is told
         what is about to happen. Returns ``{"seconds", "compiled"}`` (``compiled``: how many
         functions numba compiled rather than loaded), also kept in ``setup``."""
+        from .aside import Aside
         from .cache import compiled_since, machine_code_known
         module = self.backend.kernels
         known = machine_code_known(module)
@@ -269,11 +270,20 @@ class Simulation:
                 else "loading kernels from the cache (compiling what is missing) ...")
         before = compiled_since(module, 0)
         t0 = _time.perf_counter()
+        elsewhere = 0
+        if known is False and hasattr(self.backend, "aside") and Aside.possible(self.comm):
+            aside = self.backend.aside = Aside()  # a first run: a pass that has the generated kernels compiled in parallel
+            try:
+                self.backend.forces(self.state)
+                integrate.compile_for(self.state, self.verlet)
+            finally:
+                self.backend.aside = None
+                elsewhere = aside.finish()
         for _ in range(2):  # the second pass reuses what the first built (the lists' skin check compiles then)
             self.backend.forces(self.state)
         integrate.compile_for(self.state, self.verlet)
-        self.timings.clear()  # that pass timed compilation, not a step
-        done = {"seconds": _time.perf_counter() - t0, "compiled": compiled_since(module, before)}
+        self.timings.clear()  # those passes timed compilation, not a step
+        done = {"seconds": _time.perf_counter() - t0, "compiled": compiled_since(module, before) + elsewhere}
         self.setup.update(kernels_s=done["seconds"], compiled=done["compiled"])
         return done
 

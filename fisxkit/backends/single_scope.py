@@ -64,6 +64,7 @@ class SingleScope(Backend):
         self._rows = None  # (capacity, the tables' particle rows) the row-indexed structures were built for
         self._vertex_rows = None  # the geometry vertices' state rows (shadows only)
         self._own_listed = None  # per listed kind: whether the lists hold a row's own node's geometry
+        self.aside = None  # fisxkit.aside.Aside: while set, generated kernels compile in child processes
         self.particles_changed(state)
         self.update_params()
 
@@ -251,9 +252,11 @@ class SingleScope(Backend):
                     **{name: state.arrays[name] for name in self.accumulators}, **self._slists)
         for phase, terms in self.plan.phases.items():
             gather = getattr(k, f"GATHER_phase{phase}")
-            getattr(k, f"gather_phase{phase}")(c.order, *(self.static[f][:n] if f in self.static else state.arrays[f]
-                                                  for f in gather),
-                                                *(self._sorted[f] for f in gather))
+            copy = getattr(k, f"gather_phase{phase}")
+            args = [c.order, *(self.static[f][:n] if f in self.static else state.arrays[f] for f in gather),
+                    *(self._sorted[f] for f in gather)]
+            if self.aside is None or not self.aside.take(copy, args):
+                copy(*args)
             nl = self.lists[self.plan.half(phase)]
             env = dict(base, nb_start=nl.start, nb_end=nl.end, nb_items=nl.items,
                        **{f"s_{f}": self._sorted[f] for f in gather})
@@ -316,6 +319,12 @@ class SingleScope(Backend):
                     self._shadow[verts], self._shadow[f"{verts}_node"], own, self.cells.rank,
                     self.verlet.shadow_cutoff ** 2)
             start, end = np.zeros(n + 1, np.int64), np.empty(n, np.int64)
+            if self.aside is not None and self.aside.take(fill, args + (True, start, end, np.zeros(0, np.int32))):
+                end[:] = 0  # empty lists of the right types; the next pass rebuilds them, counted once
+                self._slists.update({f"{out}_start": start, f"{out}_end": end, f"{out}_items": np.zeros(0, np.int32)})
+                self.verlet.key = None
+                self.verlet.rebuilds -= 1
+                continue
             fill(*args, True, start, end, np.zeros(0, np.int32))
             np.cumsum(start, out=start)
             items = self._slists.get(f"{out}_items")
@@ -348,10 +357,15 @@ class SingleScope(Backend):
             t0 = self.timings.tick(f"advance ({t.bound.spec.name})", t0)
 
     def _call(self, name, env, terms):
-        """Run generated kernel ``name`` with arguments from ``env``; a compile error names the
-        dynamics whose code it holds."""
+        """Run generated kernel ``name`` with arguments from ``env`` (or, while ``aside`` is set,
+        have it compile them in another process); a compile error names the dynamics whose
+        code it holds."""
+        kernel = getattr(self.kernels, name)
+        args = [env[a] for a in getattr(self.kernels, f"ARGS_{name}")]
+        if self.aside is not None and self.aside.take(kernel, args):
+            return
         try:
-            getattr(self.kernels, name)(*(env[a] for a in getattr(self.kernels, f"ARGS_{name}")))
+            kernel(*args)
         except NumbaError as exc:
             raise fusion.compile_failure(exc, self.kernels, name, terms) from exc
 

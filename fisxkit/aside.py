@@ -1,0 +1,68 @@
+"""Compiling a composition's kernels in parallel, on its first run.
+
+numba compiles one function at a time in a process. On a composition's first run
+``Simulation.prepare_kernels`` makes a first force pass in which a backend hands each
+generated kernel, with the arguments it would have run on, to :class:`Aside`: a forked child
+compiles it for those argument types into numba's cache (which writes each entry whole, by
+rename) and exits, while this process goes on to the next kernel instead of running it. The
+second pass runs every kernel, loading what the children compiled. Only where ``fork`` is safe
+and useful: Linux, one process (never under MPI), numba's cache on, more than one core.
+"""
+from __future__ import annotations
+
+import os
+import sys
+
+import numba
+
+from .cache import compiled_since
+
+FAILED = 255  # a child's exit status when its compilation failed
+
+
+class Aside:
+    """Forked compilations of kernels, waited for by :meth:`finish`."""
+
+    def __init__(self):
+        self.children = []
+
+    @staticmethod
+    def possible(comm) -> bool:
+        return (sys.platform.startswith("linux") and hasattr(os, "fork") and comm.size == 1
+                and (os.cpu_count() or 1) > 1 and not numba.config.DISABLE_JIT)
+
+    def take(self, kernel, args) -> bool:
+        """Compile ``kernel`` for the types of ``args`` in a child process; False (run it here)
+        where it is compiled already or is no cached numba function."""
+        if getattr(getattr(kernel, "_cache", None), "_cache_file", None) is None:
+            return False
+        sig = tuple(numba.typeof(a) for a in args)
+        if sig in kernel.overloads:
+            return False
+        sys.stdout.flush()
+        sys.stderr.flush()
+        module = sys.modules[kernel.py_func.__module__]
+        pid = os.fork()
+        if pid == 0:  # the child: compile, say how many functions of the module it compiled, leave
+            code = FAILED
+            try:
+                before = compiled_since(module, 0)
+                kernel.compile(sig)
+                code = min(compiled_since(module, before), FAILED - 1)
+            finally:
+                os._exit(code)
+        self.children.append(pid)
+        return True
+
+    def finish(self) -> int:
+        """Wait for every child; how many functions of their kernels' modules they compiled (a
+        child that failed counts none: the second pass compiles its kernel here, and reports
+        its error)."""
+        done = 0
+        for pid in self.children:
+            _, status = os.waitpid(pid, 0)
+            code = os.waitstatus_to_exitcode(status)
+            if 0 <= code < FAILED:
+                done += code
+        self.children = []
+        return done

@@ -1,0 +1,69 @@
+"""Compiling a first run's kernels in forked processes (fisxkit/aside.py): a child's compilation
+reaches this process through numba's cache, and a pass whose kernels were handed aside leaves
+no trace in the run."""
+import importlib.util
+import sys
+
+import numpy as np
+import pytest
+
+from fisxkit import aside, cache
+from fisxkit.simulation import from_text
+
+pytestmark = pytest.mark.skipif(not sys.platform.startswith("linux"), reason="fork is used on Linux only")
+
+SCENE = """
+scene: {name: basin}
+time: {frames: 1, frame_time: 0.01}
+integrator: {step: fixed, dt: 1.0e-4}
+materials:
+  water: {radius: 0.05, mass: 1.0}
+  wall: {radius: 0.02, mass: 1.0}
+nodes:
+  - {name: floor, kind: particles, material: wall, fixed: true, faces: [[0, 1, 2], [0, 2, 3]],
+     points: [[-1, -1, 0], [1, -1, 0], [1, 1, 0], [-1, 1, 0]]}
+  - {name: drops, kind: particles, material: water, velocities: [[0, 0, -2], [0.5, 0, -3], [0, 0, -1]],
+     points: [[0, 0, 0.08], [0.3, 0.2, 0.1], [0.05, 0.02, 0.2]]}
+dynamics:
+  repulsion: {stiffness: 1.0e4}
+  viscosity: {}
+  face: {}
+  gravity: {}
+"""
+
+
+def test_a_kernel_compiled_aside_is_loaded_from_the_cache(tmp_path, monkeypatch):
+    source = tmp_path / "aside_probe.py"
+    source.write_text("from numba import njit\n\n@njit(cache=True)\ndef twice(a):\n    return 2.0 * a.sum()\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    spec = importlib.util.spec_from_file_location("aside_probe", source)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules["aside_probe"] = module
+    spec.loader.exec_module(module)
+    a = np.arange(4.0)
+    helper = aside.Aside()
+    assert helper.take(module.twice, [a])
+    assert helper.finish() == 1 and cache.compiled_since(module, 0) == 0  # compiled in the child only
+    assert module.twice(a) == 12.0
+    assert sum(module.twice.stats.cache_hits.values()) == 1  # loaded, not compiled here
+    assert not helper.take(module.twice, [a])  # compiled already: nothing to hand aside
+
+
+def test_a_pass_handed_aside_leaves_the_run_as_it_was(monkeypatch):
+    """Every kernel handed aside (none run in the first pass, nothing forked): the second pass
+    rebuilds the lists the first left empty, and the run is the same to the bit, its rebuilds
+    counted as without."""
+    def run(handed):
+        sim = from_text(SCENE, "basin.yaml")
+        if handed:
+            monkeypatch.setattr(aside.Aside, "possible", staticmethod(lambda comm: True))
+            monkeypatch.setattr(aside.Aside, "take", lambda self, kernel, args: True)
+            monkeypatch.setattr(cache, "machine_code_known", lambda module: False)
+        sim.prepare_kernels()
+        monkeypatch.undo()
+        for _ in range(300):
+            sim.step()
+        return sim.state.position.copy(), sim.backend.verlet.rebuilds
+    (plain, rebuilt), (handed, rebuilt_handed) = run(False), run(True)
+    assert np.array_equal(plain, handed) and rebuilt == rebuilt_handed
+    assert 0.0 < plain[4:, 2].min() < 0.07  # the drops met the floor's faces and stayed above them
