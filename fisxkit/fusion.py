@@ -339,6 +339,7 @@ def generate(plan: Plan, tables) -> str:
         for fn, alias in (("closest_on_triangle", "_tri"), ("closest_on_segment", "_seg"),
                           ("closest_between_segments", "_segseg"), ("face_counts", "_face_counts"),
                           ("face_counts_known", "_face_counts_known"), ("feature", "_feature"),
+                          ("feature_key", "_feature_key"), ("listed_face_counts", "_listed_face_counts"),
                           ("segment_counts", "_seg_counts"), ("normal", "_normal")):
             w(0, f"from {kernel} import {fn} as _py{alias}")
             w(0, f"{alias} = _jit(_py{alias})")

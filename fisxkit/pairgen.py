@@ -74,7 +74,7 @@ class _Phase:
             shadow += ["seg", "seg_node", "sc_start", "sc_items", "sc_ranges", "sc_lo", "sc_hi", "sv_start", "sv_items"]
         self.shadow = shadow
         # single-scope: each sorted row's faces and segments within the shadow reach and the lists' skin
-        self.slists = (["fl_start", "fl_end", "fl_items"] if "faces" in self.kinds else []) + \
+        self.slists = (["fl_start", "fl_end", "fl_items", "fe_shared"] if "faces" in self.kinds else []) + \
             (["sl_start", "sl_end", "sl_items"] if "cylinders" in self.kinds else [])
         self.own = [f"own_{o.name}" for o in self.outputs]
         self.buf = [f"buf_{o.name}" for o in self.outputs] if self.half else []
@@ -154,6 +154,7 @@ def _scope_source(w, plan, phase, ph, listed):
         w(2, "m = max(m, fl_end[i] - fl_start[i])")
         w(1, "fpt = np.empty((m, 6))")
         w(1, "ffeat = np.empty(m, np.int64)")
+        w(1, "fkey = np.empty(m, np.int64)")
     w(1, "for i in range(i0, i1):")
     d = 2
     w(d, "xi = s_position[i, 0]")
@@ -376,11 +377,13 @@ def _emit_shadow(w, d, plan, ph, kind, listed):
 
 def _emit_listed_faces(w, d, plan, ph):
     """Inside particle i's loop: contacts with its listed faces, in two passes. The first finds
-    every listed face's closest point (``fpt``) and its feature (``ffeat``; -1 for a face of the
-    particle's own mesh when self-contact is off); the second applies the contacts, and the
-    ownership test reads the features of the faces sharing an edge or vertex from there instead
-    of finding their closest points again (the same values: the same function of the same
-    arguments)."""
+    every listed face's closest point (``fpt``), its feature (``ffeat``; -1 for a face of the
+    particle's own mesh when self-contact is off) and, on an edge or vertex, which one of the
+    mesh (``fkey``); the second applies the contacts. Every face sharing an edge or vertex
+    within the reach is listed, unless the particle is a vertex of it: for a particle that is
+    no geometry vertex, ownership counts the listed faces that found the same edge or vertex
+    against those that share it (``fe_shared``, the faces at a vertex); for a geometry vertex
+    it reads the sharing faces' features (``face_counts_known``)."""
     ranks = ["ra", "rb", "rc_"]
     coords = ", ".join(f"s_position[{r}, {k}]" for r in ranks for k in range(3))
     w(d, "k0 = fl_start[i]")
@@ -389,13 +392,16 @@ def _emit_listed_faces(w, d, plan, ph):
     w(d + 1, "f = fl_items[e]")
     w(d + 1, "if not self_faces and tri_node[f] == node_i_:")
     w(d + 2, "ffeat[e - k0] = -1")
+    w(d + 2, "fkey[e - k0] = -1 - e")
     w(d + 2, "continue")
     for k, r in enumerate(ranks):
         w(d + 1, f"{r} = rank[tri[f, {k}]]")
     w(d + 1, f"px, py, pz, wa, wb, wc, region = _tri(xi, yi, zi, {coords})")
     for k, v in enumerate(("px", "py", "pz", "wa", "wb", "wc")):
         w(d + 1, f"fpt[e - k0, {k}] = {v}")
-    w(d + 1, "ffeat[e - k0] = _feature(wa, wb, wc)")
+    w(d + 1, "r_ = _feature(wa, wb, wc)")
+    w(d + 1, "ffeat[e - k0] = r_")
+    w(d + 1, "fkey[e - k0] = _feature_key(r_, tri[f, 0], tri[f, 1], tri[f, 2]) if r_ > 0 else -1 - e")
     w(d, "for e in range(k0, k1):")
     d += 1
     w(d, "if ffeat[e - k0] < 0:")
@@ -406,9 +412,16 @@ def _emit_listed_faces(w, d, plan, ph):
     for k, v in enumerate(("px", "py", "pz", "wa", "wb", "wc")):
         w(d, f"{v} = fpt[e - k0, {k}]")
     emit_separation(w, d, "px", "py", "pz", "sh2")
-    w(d, "if not _face_counts_known(f, wa, wb, wc, xi, yi, zi, tri, fv_start, fv_items, s_position, rank, "
-         "fl_items, k0, k1, ffeat):")
-    w(d + 1, "continue")
+    w(d, "r_ = ffeat[e - k0]")
+    w(d, "if r_ > 0 and geom_i_:  # a face the particle is a vertex of is not listed: the mesh decides")
+    w(d + 1, "if not _face_counts_known(f, wa, wb, wc, xi, yi, zi, tri, fv_start, fv_items, s_position, rank, "
+             "fl_items, k0, k1, ffeat):")
+    w(d + 2, "continue")
+    w(d, "elif r_ > 0:")
+    w(d + 1, "u_ = tri[f, max(r_ - 4, 0)]")
+    w(d + 1, "shared_ = fe_shared[f, r_ - 1] if r_ <= 3 else fv_start[u_ + 1] - fv_start[u_] - 1")
+    w(d + 1, "if not _listed_face_counts(e - k0, k1 - k0, fkey, fl_items, k0, f, shared_):")
+    w(d + 2, "continue")
     _emit_contact(w, d, plan, ph, None, None, ranks, ["wa", "wb", "wc"], f"_normal({coords})")
 
 

@@ -157,15 +157,15 @@ def test_bad_list_parameters_are_scene_problems(key, value, message):
 
 
 @numba.njit(cache=True)
-def _unlisted_contacts(pos, verts, reach, start, end, items):
-    """(row, face or segment) pairs within ``reach`` (a row not one of its vertices) missing
-    from the row's list, and how many pairs are within reach; ``verts``: the faces' vertex
-    triples or the segments' pairs."""
+def _unlisted_contacts(pos, node, verts, verts_node, reach, start, end, items):
+    """(row, face or segment) pairs within ``reach`` (a row neither one of its vertices nor of
+    its node: no self-contact) missing from the row's list, and how many pairs are within
+    reach; ``verts``: the faces' vertex triples or the segments' pairs."""
     missing, within = [(0, 0)][:0], 0
     for i in range(pos.shape[0]):
         for f in range(verts.shape[0]):
             a, b, c = verts[f, 0], verts[f, 1], verts[f, verts.shape[1] - 1]
-            if i == a or i == b or i == c:
+            if i == a or i == b or i == c or verts_node[f] == node[i]:
                 continue
             if verts.shape[1] == 3:
                 x, y, z = closest_on_triangle(pos[i, 0], pos[i, 1], pos[i, 2], pos[a, 0], pos[a, 1], pos[a, 2],
@@ -189,7 +189,9 @@ def _step_checking_lists(reused, fresh, steps, verts, lists):
         reused.step()
         fresh.step()
         b = reused.backend
-        missing, within = _unlisted_contacts(before[b.cells.order], b.cells.rank[b._shadow[verts]], b.shadow_reach(reused.state),
+        order = b.cells.order
+        missing, within = _unlisted_contacts(before[order], reused.state.node[order], b.cells.rank[b._shadow[verts]],
+                                             b._shadow[f"{verts}_node"], b.shadow_reach(reused.state),
                                              *(b._slists[f"{lists}_{k}"] for k in ("start", "end", "items")))
         assert not missing, (step, missing[:5])
         contacts += within

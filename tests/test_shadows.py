@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 from conftest import crossing_rods, scene
+from fisxkit.backends.single_scope import edge_sharing
 from fisxkit_plugins.kernels import shadows as sh
 
 pytestmark = pytest.mark.usefixtures("backend")  # every test on every backend (conftest.py)
@@ -118,6 +119,28 @@ def _owner_reference(f, region, q, tri, pos):
     return True
 
 
+def _keys(q, tri, pos):
+    """Each face's ``feature_key`` for the point q (a unique negative number for its interior)."""
+    keys = []
+    for g in range(len(tri)):
+        r = sh.feature(*sh.closest_on_triangle(*q, *pos[tri[g, 0]], *pos[tri[g, 1]], *pos[tri[g, 2]])[3:6])
+        keys.append(sh.feature_key(r, *tri[g]) if r else -1 - g)
+    return np.array(keys, np.int64)
+
+
+def _shared(f, region, tri, start):
+    """How many other faces have the edge or vertex ``region`` of face f."""
+    if region > 3:
+        u = tri[f, region - 4]
+        return start[u + 1] - start[u] - 1
+    return int(edge_sharing(tri)[f, region - 1])
+
+
+def test_edge_sharing_counts_the_other_faces_of_each_edge():
+    tri = np.array([[0, 1, 2], [2, 1, 3], [1, 0, 4], [0, 1, 5]])  # edge 01 in three faces, 12 in two
+    assert edge_sharing(tri).tolist() == [[2, 1, 0], [1, 0, 0], [2, 0, 0], [2, 0, 0]]
+
+
 def test_contact_ownership_on_a_folded_mesh_against_its_definition():
     """A pyramid on a square base (convex edges and vertices, faces meeting at several angles)
     and a wavy fan around one vertex: for random points near them, every face's contact counts
@@ -145,6 +168,11 @@ def test_contact_ownership_on_a_folded_mesh_against_its_definition():
                 listed = np.arange(len(tri), dtype=np.int64)
                 assert sh.face_counts_known(f, wa, wb, wc, *q, tri, start, items, pos, rank, listed, 0, len(tri),
                                             known) == mine
+                # every face listed (a particle that is no vertex of the mesh): counting the faces
+                # that found the same edge or vertex against those that share it
+                if region:
+                    assert sh.listed_face_counts(f, len(tri), _keys(q, tri, pos), listed, 0, f,
+                                                 _shared(f, sh.feature(wa, wb, wc), tri, start)) == mine
                 counted.append(mine)
                 nearest.append(np.linalg.norm(q - (x, y, z)))
             closest = np.flatnonzero(np.isclose(nearest, min(nearest), rtol=0, atol=1e-12))

@@ -122,6 +122,8 @@ class SingleScope(Backend):
             start, items = vertex_lists(cells, rows)
             self._shadow.update({kind: cells, f"{kind}_node": t["node"], f"{prefix}v_start": start,
                                  f"{prefix}v_items": items})
+            if kind == "tri" and "faces" in self._listed:
+                self._slists["fe_shared"] = edge_sharing(cells)
             self._static_geometry[kind] = bool(np.all(fixed[cells]))
 
     def update_params(self):
@@ -383,6 +385,13 @@ class SingleScope(Backend):
     @property
     def kernel_path(self) -> str:
         return self.kernels.SOURCE_PATH
+
+
+def edge_sharing(tri):
+    """For each face and each of its edges ab, bc, ca, how many other faces have that edge."""
+    edges = np.sort(np.stack([tri[:, [0, 1]], tri[:, [1, 2]], tri[:, [2, 0]]], axis=1).reshape(-1, 2), axis=1)
+    _, inverse, counts = np.unique(edges, axis=0, return_inverse=True, return_counts=True)
+    return (counts[inverse.ravel()] - 1).reshape(-1, 3).astype(np.int64)
 
 
 def _kept(store, key, shape):

@@ -206,6 +206,33 @@ def face_counts_known(f, wa, wb, wc, qx, qy, qz, tri, vert_start, vert_faces, po
     return True
 
 
+@njit(cache=True, fastmath=True, inline="always")
+def feature_key(region, a, b, c):
+    """One number for the edge (``region`` 1-3) or vertex (4-6) of face abc a point lies on: the
+    same for every face that has that edge or vertex (vertex numbers below 2**31)."""
+    if region <= 3:
+        s = a if region == 1 else (b if region == 2 else c)
+        t = b if region == 1 else (c if region == 2 else a)
+        return (min(s, t) << 32) | (max(s, t) + 1)
+    return (a if region == 4 else (b if region == 5 else c)) << 32
+
+
+@njit(cache=True, fastmath=True, inline="always")
+def listed_face_counts(k, m, keys, faces, k0, f, shared):
+    """``face_counts`` for the k-th of a row's m listed faces (``f = faces[k0 + k]``), its point
+    on an edge or vertex of the mesh (``keys[k]``, ``feature_key``) that ``shared`` other faces
+    have, when all of those are listed (the particle is a vertex of none): it counts when every
+    one of them found the same point and f is the lowest-numbered."""
+    key = keys[k]
+    found = 0
+    lowest = f
+    for j in range(m):  # branch-free: which faces found the point is unpredictable
+        same = keys[j] == key
+        found += same
+        lowest = min(lowest, faces[k0 + j] if same else lowest)
+    return found == shared + 1 and lowest == f
+
+
 @njit(cache=True, fastmath=True)
 def _end(seg, k, t):
     """The vertex of segment k that parameter t is at (within ``ON_EDGE``), -1 between them."""
