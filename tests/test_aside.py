@@ -24,10 +24,13 @@ nodes:
      points: [[-1, -1, 0], [1, -1, 0], [1, 1, 0], [-1, 1, 0]]}
   - {name: drops, kind: particles, material: water, velocities: [[0, 0, -2], [0.5, 0, -3], [0, 0, -1]],
      points: [[0, 0, 0.08], [0.3, 0.2, 0.1], [0.05, 0.02, 0.2]]}
+  - {name: rail, kind: particles, material: wall, fixed: true, points: [[-0.5, 0.6, 0.05], [0.5, 0.6, 0.05]],
+     cylinders: [[0, 1]]}
 dynamics:
   repulsion: {stiffness: 1.0e4}
   viscosity: {}
   face: {}
+  cylinder: {}
   gravity: {}
 """
 
@@ -51,8 +54,8 @@ def test_a_kernel_compiled_aside_is_loaded_from_the_cache(tmp_path, monkeypatch)
 
 def test_a_pass_handed_aside_leaves_the_run_as_it_was(monkeypatch):
     """Every kernel handed aside (none run in the first pass, nothing forked): the second pass
-    rebuilds the lists the first left empty, and the run is the same to the bit, its rebuilds
-    counted as without."""
+    rebuilds the lists of faces and of segments the first left empty, and the run is the same
+    to the bit, its rebuilds counted as without."""
     def run(handed):
         sim = from_text(SCENE, "basin.yaml")
         if handed:
@@ -66,4 +69,4 @@ def test_a_pass_handed_aside_leaves_the_run_as_it_was(monkeypatch):
         return sim.state.position.copy(), sim.backend.verlet.rebuilds
     (plain, rebuilt), (handed, rebuilt_handed) = run(False), run(True)
     assert np.array_equal(plain, handed) and rebuilt == rebuilt_handed
-    assert 0.0 < plain[4:, 2].min() < 0.07  # the drops met the floor's faces and stayed above them
+    assert 0.0 < plain[4:7, 2].min() < 0.07  # the drops met the floor's faces and stayed above them

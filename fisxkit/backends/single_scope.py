@@ -307,6 +307,7 @@ class SingleScope(Backend):
         the particle lists. A row's own node's are left out unless some phase's shadows take
         self-contact."""
         n = len(spos)
+        handed = False
         self._own_listed = self._self_contact()
         grow = self.verlet.shadow_cutoff - shadow  # the binned boxes are grown by the shadow reach
         for kind, verts, prefix, out in (("faces", "tri", "fc", "fl"), ("cylinders", "seg", "sc", "sl")):
@@ -322,10 +323,9 @@ class SingleScope(Backend):
                     self.verlet.shadow_cutoff ** 2)
             start, end = np.zeros(n + 1, np.int64), np.empty(n, np.int64)
             if self.aside is not None and self.aside.take(fill, args + (True, start, end, np.zeros(0, np.int32))):
-                end[:] = 0  # empty lists of the right types; the next pass rebuilds them, counted once
+                end[:] = 0  # empty lists of the right types; the next pass rebuilds them
                 self._slists.update({f"{out}_start": start, f"{out}_end": end, f"{out}_items": np.zeros(0, np.int32)})
-                self.verlet.key = None
-                self.verlet.rebuilds -= 1
+                handed = True
                 continue
             fill(*args, True, start, end, np.zeros(0, np.int32))
             np.cumsum(start, out=start)
@@ -334,6 +334,9 @@ class SingleScope(Backend):
                 items = np.empty(int(1.05 * start[-1]) + 16, np.int32)
             fill(*args, False, start, end, items)
             self._slists.update({f"{out}_start": start, f"{out}_end": end, f"{out}_items": items})
+        if handed:  # and counts that rebuild, not this one
+            self.verlet.key = None
+            self.verlet.rebuilds -= 1
 
     def bonds_and_bodies(self, state, t0):
         """The bond loops and the body forces, on the state's rows."""
