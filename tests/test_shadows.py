@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from conftest import crossing_rods, scene
-from fisxkit.backends.single_scope import edge_sharing
+from fisxkit.backends.cells import edge_sharing
 from fisxkit_plugins.kernels import shadows as sh
 
 pytestmark = pytest.mark.usefixtures("backend")  # every test on every backend (conftest.py)

@@ -139,6 +139,13 @@ def vertex_lists(cells, n):
     return np.cumsum(start), item[order].astype(np.int64)
 
 
+def edge_sharing(tri):
+    """For each face and each of its edges ab, bc, ca, how many other faces have that edge."""
+    edges = np.sort(np.stack([tri[:, [0, 1]], tri[:, [1, 2]], tri[:, [2, 0]]], axis=1).reshape(-1, 2), axis=1)
+    _, inverse, counts = np.unique(edges, axis=0, return_inverse=True, return_counts=True)
+    return (counts[inverse.ravel()] - 1).reshape(-1, 3).astype(np.int64)
+
+
 @njit(cache=True)
 def _cell_coords(c, nx, ny):
     cz = c // (nx * ny)

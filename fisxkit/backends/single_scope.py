@@ -15,7 +15,7 @@ from ..comm import local_ranks
 from ..state import PARTICLE_COLUMNS
 from ..timing import Timings
 from .base import Backend
-from .cells import CellList, bin_boxes, near, vertex_lists
+from .cells import CellList, bin_boxes, edge_sharing, near, vertex_lists
 from .verlet import NeighbourList, Verlet
 
 # chunks of rows per phase: numbers fixed by the rows and the lists (never by the thread count), so sums do not
@@ -56,7 +56,7 @@ class SingleScope(Backend):
         self._binned = {}  # "fc"/"sc": (grid key, binning, vertex positions binned, their margin)
         self.kinds = {k for ks in self.plan.shadows.values() for k in ks}
         self._listed = self.kinds & {"faces", "cylinders"}  # contacts read from each row's list
-        self._slists = {}  # fl_/sl_ start, end and items: each sorted row's faces and segments
+        self._slists = {}  # fl_/sl_ start, end, items: each sorted row's faces and segments; fe_shared
         self.static = {}  # per-particle arrays the kernels read that are not state fields
         self._sorted = {}
         self._buffers = {}  # per output: its sums over the sorted rows
@@ -388,13 +388,6 @@ class SingleScope(Backend):
     @property
     def kernel_path(self) -> str:
         return self.kernels.SOURCE_PATH
-
-
-def edge_sharing(tri):
-    """For each face and each of its edges ab, bc, ca, how many other faces have that edge."""
-    edges = np.sort(np.stack([tri[:, [0, 1]], tri[:, [1, 2]], tri[:, [2, 0]]], axis=1).reshape(-1, 2), axis=1)
-    _, inverse, counts = np.unique(edges, axis=0, return_inverse=True, return_counts=True)
-    return (counts[inverse.ravel()] - 1).reshape(-1, 3).astype(np.int64)
 
 
 def _kept(store, key, shape):
