@@ -125,6 +125,38 @@ def test_chunks_never_share_rows_and_threads_do_not_change_the_run(monkeypatch, 
         assert np.array_equal(runs[0].state.arrays[field], runs[1].state.arrays[field]), field
 
 
+def test_buffered_chunks_hold_equal_work_with_listed_faces_counted():
+    """Rows near a box's walls list faces, the others none: each phase's chunks are cut to
+    equal work (list entries, and its listed faces at SHADOW_WORK each), not to equal rows."""
+    sim = from_text("""
+        scene: {name: boxed, seed: 9}
+        integrator: {step: fixed, dt: 2.0e-4}
+        materials:
+          grain: {radius: 0.02, mass: 0.01}
+          wall: {radius: 0.01, mass: 1.0}
+        nodes:
+          - {name: box, kind: box, material: wall, size: [0.6, 0.6, 0.6], spacing: 0.1}
+          - {name: grains, kind: block, material: grain, size: [0.56, 0.56, 0.56], spacing: 0.04, jitter: 0.002}
+        dynamics:
+          repulsion: {stiffness: 2.0e3, restitution: 0.9}
+          attraction: {range: 0.1, stiffness: 1.0, rest_density: 4.0}
+          face: {}
+        """, "<boxed>")
+    sim.step()
+    b, n = sim.backend, sim.state.n
+    assert not b.coloured and set(b.chunks) == {0, 1} and 1 in b.plan.shadows and 0 not in b.plan.shadows
+    faces = b._slists["fl_end"] - b._slists["fl_start"][:n]
+    assert faces.sum() > 0 and (faces == 0).mean() > 0.5  # the rows by the walls list faces, most rows none
+    for phase, with_faces in ((0, False), (1, True)):
+        nl = b.lists[b.plan.half(phase)]
+        work = nl.end - nl.start[:n] + single_scope.ROW_WORK + (single_scope.SHADOW_WORK * faces if with_faces else 0)
+        bounds = b.chunks[phase]
+        assert bounds[0] == 0 and bounds[-1] == n and np.all(np.diff(bounds) >= 0)
+        per_chunk = np.add.reduceat(work, bounds[:-1])  # no chunk is empty here
+        assert per_chunk.max() <= work.sum() / b.nchunks + work.max(), (phase, per_chunk)
+    assert not np.array_equal(b.chunks[0], b.chunks[1])
+
+
 def test_float32_storage_stays_within_its_error_of_float64():
     a, b = box(20), box(20, precision="float32")
     for _ in range(50):

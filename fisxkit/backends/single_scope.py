@@ -23,6 +23,10 @@ from .verlet import NeighbourList, Verlet
 MAX_CHUNKS = 64
 COLOURED = 8
 BUFFERED = 8
+# buffered chunks are cut to equal work, not rows (a thread takes a run of chunks): a row counts
+# ROW_WORK plus its list entries plus SHADOW_WORK for each listed face or segment (flood, measured:
+# a listed face costs about five particle pairs)
+ROW_WORK, SHADOW_WORK = 2, 5
 GEOMETRY_SKIN = 0.25  # moving faces and cylinders: their boxes' extra growth, of the shadow reach, before a re-binning
 SERIAL_BELOW = 4096  # particles: fewer run on one thread (thread start-up costs more than the work)
 
@@ -43,6 +47,7 @@ class SingleScope(Backend):
         self.plan = fusion.plan(model, state)
         self.lists = {half: NeighbourList(half) for half in {self.plan.half(p) for p in self.plan.phases}}
         self.nchunks, self.chunk, self.coloured = 1, np.zeros(2, np.int64), True
+        self.chunks = {}  # per phase: its chunks' row bounds (``chunk`` unless buffered)
         self._chunk_bufs = {}  # per output, when not coloured: the partners' shares of each chunk
         self.kernels = fusion.compile_module(self.plan, state.tables)
         self.cells = CellList()
@@ -260,7 +265,7 @@ class SingleScope(Backend):
             if self.aside is None or not self.aside.take(copy, args):
                 copy(*args)
             nl = self.lists[self.plan.half(phase)]
-            env = dict(base, nb_start=nl.start, nb_end=nl.end, nb_items=nl.items,
+            env = dict(base, chunk=self.chunks.get(phase, self.chunk), nb_start=nl.start, nb_end=nl.end, nb_items=nl.items,
                        **{f"s_{f}": self._sorted[f] for f in gather})
             self._call(f"phase{phase}", env, terms)
             t0 = self.timings.tick(self.labels[phase], t0)
@@ -287,6 +292,7 @@ class SingleScope(Backend):
         if not self.coloured:
             self.nchunks = BUFFERED
         self.chunk = np.linspace(0, n, self.nchunks + 1).astype(np.int64)
+        self.chunks = {} if self.coloured else {p: self._balanced(p, n) for p in self.plan.phases}
         shape = (1, 1) if self.coloured else (self.nchunks, n)  # coloured: unused placeholders
         for p in self.plan.phases:
             if self.plan.half(p):
@@ -300,6 +306,17 @@ class SingleScope(Backend):
             for p in self.plan.shadows:
                 for o in self.plan.outputs(self.plan.phases[p]):
                     _kept(self._vertices, f"chunk_vbuf_{o.name}", (self.nchunks, len(vrows)) + tuple(o.shape))
+
+    def _balanced(self, phase, n):
+        """Bounds of ``nchunks`` runs of rows of about equal work in ``phase`` (its list entries,
+        and its listed faces and segments)."""
+        nl = self.lists[self.plan.half(phase)]
+        work = nl.end - nl.start[:n] + ROW_WORK
+        for kind, out in (("faces", "fl"), ("cylinders", "sl")):
+            if kind in self.plan.shadows.get(phase, {}) and kind in self._listed:
+                work += SHADOW_WORK * (self._slists[f"{out}_end"] - self._slists[f"{out}_start"][:n])
+        total = np.concatenate([[0], np.cumsum(work)])
+        return np.searchsorted(total, np.linspace(0, total[-1], self.nchunks + 1)).astype(np.int64)
 
     def _list_shadows(self, spos, snode, binning, shadow):
         """Each sorted row's faces and segments within the shadow reach plus the skin
