@@ -5,7 +5,10 @@ numba compiles one function at a time in a process. On a composition's first run
 generated kernel, with the arguments it would have run on, to :class:`Aside`: a forked child
 compiles it for those argument types into numba's cache (which writes each entry whole, by
 rename) and exits, while this process goes on to the next kernel instead of running it. The
-second pass runs every kernel, loading what the children compiled. Only where ``fork`` is safe
+second pass runs every kernel, loading what the children compiled. One more child starts
+first, on the core the pass leaves idle while it compiles the cell and list kernels: it
+compiles the fixed kernels whose types are known before the pass (the integrator's, and the
+sums each generated driver calls). Only where ``fork`` is safe
 and useful: Linux, one process (never under MPI), numba's cache on, more than one core.
 """
 from __future__ import annotations
@@ -39,20 +42,24 @@ class Aside:
         sig = tuple(numba.typeof(a) for a in args)
         if sig in kernel.overloads:
             return False
+        self.call(lambda: kernel.compile(sig), sys.modules[kernel.py_func.__module__])
+        return True
+
+    def call(self, compile_some, module) -> None:
+        """Run ``compile_some()`` in a child process, which counts the functions of ``module`` it
+        compiled (those ``module`` names: a generated module names the shared sums it calls)."""
         sys.stdout.flush()
         sys.stderr.flush()
-        module = sys.modules[kernel.py_func.__module__]
         pid = os.fork()
         if pid == 0:  # the child: compile, say how many functions of the module it compiled, leave
             code = FAILED
             try:
                 before = compiled_since(module, 0)
-                kernel.compile(sig)
+                compile_some()
                 code = min(compiled_since(module, before), FAILED - 1)
             finally:
                 os._exit(code)
         self.children.append(pid)
-        return True
 
     def finish(self) -> int:
         """Wait for every child; how many functions of their kernels' modules they compiled (a

@@ -274,8 +274,8 @@ class Simulation:
         if known is False and hasattr(self.backend, "aside") and Aside.possible(self.comm):
             aside = self.backend.aside = Aside()  # a first run: a pass that has the generated kernels compiled in parallel
             try:
+                aside.call(self._compile_fixed, module)
                 self.backend.forces(self.state)
-                integrate.compile_for(self.state, self.verlet)
             finally:
                 self.backend.aside = None
                 elsewhere = aside.finish()
@@ -286,6 +286,12 @@ class Simulation:
         done = {"seconds": _time.perf_counter() - t0, "compiled": compiled_since(module, before) + elsewhere}
         self.setup.update(kernels_s=done["seconds"], compiled=done["compiled"])
         return done
+
+    def _compile_fixed(self):
+        """The fixed kernels whose types are known before a pass: the backend's (where it has
+        ``compile_fixed``) and the integrator's."""
+        getattr(self.backend, "compile_fixed", lambda: None)()
+        integrate.compile_for(self.state, self.verlet)
 
     def forces(self):
         """One force pass at the current state (every accumulator refilled)."""

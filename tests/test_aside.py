@@ -6,8 +6,10 @@ import sys
 
 import numpy as np
 import pytest
+from numba import typeof, types
 
 from fisxkit import aside, cache
+from fisxkit.backends import chunk_sums
 from fisxkit.simulation import from_text
 
 pytestmark = pytest.mark.skipif(not sys.platform.startswith("linux"), reason="fork is used on Linux only")
@@ -50,6 +52,36 @@ def test_a_kernel_compiled_aside_is_loaded_from_the_cache(tmp_path, monkeypatch)
     assert module.twice(a) == 12.0
     assert sum(module.twice.stats.cache_hits.values()) == 1  # loaded, not compiled here
     assert not helper.take(module.twice, [a])  # compiled already: nothing to hand aside
+
+
+def test_compilations_called_aside_are_counted_and_loaded(tmp_path, monkeypatch):
+    source = tmp_path / "aside_called.py"
+    source.write_text("from numba import njit\n\n@njit(cache=True)\ndef twice(a):\n    return 2.0 * a.sum()\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    spec = importlib.util.spec_from_file_location("aside_called", source)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules["aside_called"] = module
+    spec.loader.exec_module(module)
+    helper = aside.Aside()
+    helper.call(lambda: module.twice.compile((types.float64[::1],)), module)
+    assert helper.finish() == 1 and cache.compiled_since(module, 0) == 0
+    assert module.twice(np.arange(4.0)) == 12.0 and sum(module.twice.stats.cache_hits.values()) == 1
+
+
+def test_the_shared_sums_are_compiled_aside_for_the_types_the_drivers_pass():
+    """``chunk_sums.compile_all`` (run aside before the first pass) must give the drivers' own
+    signatures, or each driver's child compiles the sums again."""
+    sim = from_text(SCENE, "basin.yaml")
+    sim.step()
+    b = sim.backend
+    sums = dict((f.__name__, sig) for f, sig in chunk_sums.SIGNATURES)
+    bufs = next(iter(b._chunk_bufs.values()))
+    vbuf = next(v for k, v in b._vertices.items() if k.startswith("chunk_vbuf_"))
+    so = next(iter(b._buffers.values()))
+    flat = lambda a: typeof(a.reshape((a.shape[0], -1)))  # noqa: E731  (as the drivers reshape them)
+    assert sums["add_chunks"] == (flat(bufs), typeof(so.reshape(-1)))
+    assert sums["add_vertex_chunks"] == (typeof(b._vertices["vrows"]), typeof(vbuf.reshape(vbuf.shape[:2] + (-1,))), flat(so))
+    assert sums["scatter_sorted"] == (typeof(sim.state.n), typeof(b.cells.order), flat(so), flat(sim.state.arrays["force"]))
 
 
 def test_a_pass_handed_aside_leaves_the_run_as_it_was(monkeypatch):

@@ -5,7 +5,7 @@ calls them; it does not carry loops of its own for them). Rows are flattened to
 the thread count."""
 from __future__ import annotations
 
-from numba import njit, prange
+from numba import njit, prange, types
 
 
 @njit(parallel=True, cache=True)
@@ -40,3 +40,17 @@ def scatter_sorted(n, order, so, out):
         for c in range(so.shape[1]):
             out[o, c] += so[s, c]
             so[s, c] = 0.0
+
+
+# the types every generated driver passes: float64 sums, int32 rows (fisxkit/backends/cells.py);
+# tuples of types, not strings (numba's cache keys an entry on the signature as given)
+_ROWS, _SUMS = types.int32[::1], types.float64[:, ::1]
+SIGNATURES = ((add_chunks, (_SUMS, types.float64[::1])),
+              (add_vertex_chunks, (_ROWS, types.float64[:, :, ::1], _SUMS)),
+              (scatter_sorted, (types.int64, _ROWS, _SUMS, _SUMS)))
+
+
+def compile_all():
+    """Compile (or load) every sum for the types the generated drivers pass."""
+    for function, signature in SIGNATURES:
+        function.compile(signature)

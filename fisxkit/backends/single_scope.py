@@ -15,6 +15,7 @@ from ..comm import local_ranks
 from ..state import PARTICLE_COLUMNS
 from ..timing import Timings
 from .base import Backend
+from . import chunk_sums
 from .cells import CellList, bin_boxes, edge_sharing, near, vertex_lists
 from .verlet import NeighbourList, Verlet
 
@@ -377,6 +378,11 @@ class SingleScope(Backend):
             env = dict(n=state.n, dt=dt, **self.constant_arrays, **{f"f_{f}": a for f, a in state.arrays.items()})
             self._call(f"advance{t.key}", env, [t])
             t0 = self.timings.tick(f"advance ({t.bound.spec.name})", t0)
+
+    @staticmethod
+    def compile_fixed():
+        """Compile (or load) the fixed kernels whose types are known before a pass."""
+        chunk_sums.compile_all()
 
     def _call(self, name, env, terms):
         """Run generated kernel ``name`` with arguments from ``env`` (or, while ``aside`` is set,
