@@ -68,17 +68,20 @@ def test_compilations_called_aside_are_counted_and_loaded(tmp_path, monkeypatch)
     assert module.twice(np.arange(4.0)) == 12.0 and sum(module.twice.stats.cache_hits.values()) == 1
 
 
+def flat(a):
+    return typeof(a.reshape((a.shape[0], -1)))  # as the drivers reshape their sums
+
+
 def test_the_shared_sums_are_compiled_aside_for_the_types_the_drivers_pass():
     """``chunk_sums.compile_all`` (run aside before the first pass) must give the drivers' own
     signatures, or each driver's child compiles the sums again."""
     sim = from_text(SCENE, "basin.yaml")
     sim.step()
     b = sim.backend
-    sums = dict((f.__name__, sig) for f, sig in chunk_sums.SIGNATURES)
+    sums = {f.__name__: sig for f, sig in chunk_sums.SIGNATURES}
     bufs = next(iter(b._chunk_bufs.values()))
     vbuf = next(v for k, v in b._vertices.items() if k.startswith("chunk_vbuf_"))
     so = next(iter(b._buffers.values()))
-    flat = lambda a: typeof(a.reshape((a.shape[0], -1)))  # noqa: E731  (as the drivers reshape them)
     assert sums["add_chunks"] == (flat(bufs), typeof(so.reshape(-1)))
     assert sums["add_vertex_chunks"] == (typeof(b._vertices["vrows"]), typeof(vbuf.reshape(vbuf.shape[:2] + (-1,))), flat(so))
     assert sums["scatter_sorted"] == (typeof(sim.state.n), typeof(b.cells.order), flat(so), flat(sim.state.arrays["force"]))
