@@ -21,6 +21,7 @@ import numba
 from .cache import compiled_since
 
 FAILED = 255  # a child's exit status when its compilation failed
+LIGHT = 10  # the niceness of the children that compile the kernels that are not heavy
 
 
 class Aside:
@@ -34,18 +35,20 @@ class Aside:
         return (sys.platform.startswith("linux") and hasattr(os, "fork") and comm.size == 1
                 and (os.cpu_count() or 1) > 1 and not numba.config.DISABLE_JIT)
 
-    def take(self, kernel, args) -> bool:
+    def take(self, kernel, args, heavy=False) -> bool:
         """Compile ``kernel`` for the types of ``args`` in a child process; False (run it here)
-        where it is compiled already or is no cached numba function."""
+        where it is compiled already or is no cached numba function. A child not ``heavy``
+        runs at a lower priority: the heavy ones (the phase drivers) hold the cores, the rest
+        fill the time they leave."""
         if getattr(getattr(kernel, "_cache", None), "_cache_file", None) is None:
             return False
         sig = tuple(numba.typeof(a) for a in args)
         if sig in kernel.overloads:
             return False
-        self.call(lambda: kernel.compile(sig), sys.modules[kernel.py_func.__module__])
+        self.call(lambda: kernel.compile(sig), sys.modules[kernel.py_func.__module__], 0 if heavy else LIGHT)
         return True
 
-    def call(self, compile_some, module) -> None:
+    def call(self, compile_some, module, nice=0) -> None:
         """Run ``compile_some()`` in a child process, which counts the functions of ``module`` it
         compiled (those ``module`` names: a generated module names the shared sums it calls)."""
         sys.stdout.flush()
@@ -54,6 +57,7 @@ class Aside:
         if pid == 0:  # the child: compile, say how many functions of the module it compiled, leave
             code = FAILED
             try:
+                os.nice(nice)
                 before = compiled_since(module, 0)
                 compile_some()
                 code = min(compiled_since(module, before), FAILED - 1)

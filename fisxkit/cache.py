@@ -126,7 +126,9 @@ def import_source(name: str, source: str, path: Path):
 
 
 def _cached_functions(module) -> list:
-    return [fn for fn in vars(module).values() if getattr(getattr(fn, "_cache", None), "_cache_file", None)]
+    """The cached numba functions ``module`` names, each once (a name may alias another)."""
+    found = {id(fn): fn for fn in vars(module).values() if getattr(getattr(fn, "_cache", None), "_cache_file", None)}
+    return list(found.values())
 
 
 def machine_code_known(module) -> bool | None:

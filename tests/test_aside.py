@@ -2,6 +2,7 @@
 reaches this process through numba's cache, and a pass whose kernels were handed aside leaves
 no trace in the run."""
 import importlib.util
+import os
 import sys
 
 import numpy as np
@@ -72,6 +73,14 @@ def flat(a):
     return typeof(a.reshape((a.shape[0], -1)))  # as the drivers reshape their sums
 
 
+def test_a_light_child_compiles_at_a_lower_priority(tmp_path):
+    out = tmp_path / "nice"
+    helper = aside.Aside()
+    helper.call(lambda: out.write_text(str(os.nice(0))), sys.modules[__name__], aside.LIGHT)
+    helper.finish()
+    assert int(out.read_text()) == os.nice(0) + aside.LIGHT
+
+
 def test_the_shared_sums_are_compiled_aside_for_the_types_the_drivers_pass():
     """``chunk_sums.compile_all`` (run aside before the first pass) must give the drivers' own
     signatures, or each driver's child compiles the sums again."""
@@ -95,13 +104,18 @@ def test_a_pass_handed_aside_leaves_the_run_as_it_was(monkeypatch):
         sim = from_text(SCENE, "basin.yaml")
         if handed:
             monkeypatch.setattr(aside.Aside, "possible", staticmethod(lambda comm: True))
-            monkeypatch.setattr(aside.Aside, "take", lambda self, kernel, args: True)
+            monkeypatch.setattr(aside.Aside, "take", lambda self, kernel, args, heavy=False:
+                                heavies.setdefault(kernel.py_func.__name__, heavy) in (True, False))
+            monkeypatch.setattr(aside.Aside, "call", lambda self, compile_some, module, nice=0: None)
             monkeypatch.setattr(cache, "machine_code_known", lambda module: False)
         sim.prepare_kernels()
         monkeypatch.undo()
         for _ in range(300):
             sim.step()
         return sim.state.position.copy(), sim.backend.verlet.rebuilds
+    heavies = {}
     (plain, rebuilt), (handed, rebuilt_handed) = run(False), run(True)
+    assert [name for name, heavy in heavies.items() if heavy] == ["phase1"]  # the phase driver holds a core
+    assert {"gather_phase1", "bodies", "shadow_list_faces", "shadow_list_cylinders"} <= set(heavies)
     assert np.array_equal(plain, handed) and rebuilt == rebuilt_handed
     assert 0.0 < plain[4:7, 2].min() < 0.07  # the drops met the floor's faces and stayed above them

@@ -390,7 +390,7 @@ class SingleScope(Backend):
         code it holds."""
         kernel = getattr(self.kernels, name)
         args = [env[a] for a in getattr(self.kernels, f"ARGS_{name}")]
-        if self.aside is not None and self.aside.take(kernel, args):
+        if self.aside is not None and self.aside.take(kernel, args, heavy=name.startswith("phase")):
             return
         try:
             kernel(*args)
