@@ -21,7 +21,7 @@ import numba
 from .cache import compiled_since
 
 FAILED = 255  # a child's exit status when its compilation failed
-LIGHT = 10  # the niceness of the children that compile the kernels that are not heavy
+LIGHT = 19  # the niceness of every child but the heavy one's: it holds a core, they share the rest
 
 
 class Aside:
@@ -38,8 +38,8 @@ class Aside:
     def take(self, kernel, args, heavy=False) -> bool:
         """Compile ``kernel`` for the types of ``args`` in a child process; False (run it here)
         where it is compiled already or is no cached numba function. A child not ``heavy``
-        runs at a lower priority: the heavy ones (the phase drivers) hold the cores, the rest
-        fill the time they leave."""
+        runs at the lowest priority: the heavy one (the longest compilation, the critical path)
+        holds a core, the others fill the time it leaves."""
         if getattr(getattr(kernel, "_cache", None), "_cache_file", None) is None:
             return False
         sig = tuple(numba.typeof(a) for a in args)
@@ -48,7 +48,7 @@ class Aside:
         self.call(lambda: kernel.compile(sig), sys.modules[kernel.py_func.__module__], 0 if heavy else LIGHT)
         return True
 
-    def call(self, compile_some, module, nice=0) -> None:
+    def call(self, compile_some, module, nice=LIGHT) -> None:
         """Run ``compile_some()`` in a child process, which counts the functions of ``module`` it
         compiled (those ``module`` names: a generated module names the shared sums it calls)."""
         sys.stdout.flush()

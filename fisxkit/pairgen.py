@@ -34,6 +34,9 @@ HALF_STENCIL = [(0, 0, 0), (1, 0, 0), (-1, 1, 0), (0, 1, 0), (1, 1, 0)] + [
 FULL_STENCIL = [(x, y, z) for z in (-1, 0, 1) for y in (-1, 0, 1) for x in (-1, 0, 1)]
 TILE_ARGS = ("ntiles", "tile_row", "tile_owned", "tile_cell", "tile_dims", "tile_org", "tile_block", "tile_seg")
 
+# the all-scalar shadow geometry each kind's contacts call (as the generated module names it)
+SCALAR_GEOMETRY = {"faces": ("_tri", "_feature", "_normal"), "cylinders": ("_seg",), "cylinder_pairs": ("_segseg",)}
+
 
 def pair_sources(w, plan):
     w(0, f"_HALF = np.array({HALF_STENCIL!r}, dtype=np.int64)")

@@ -3,6 +3,7 @@ reaches this process through numba's cache, and a pass whose kernels were handed
 no trace in the run."""
 import importlib.util
 import os
+import subprocess
 import sys
 
 import numpy as np
@@ -96,6 +97,22 @@ def test_the_shared_sums_are_compiled_aside_for_the_types_the_drivers_pass():
     assert sums["scatter_sorted"] == (typeof(sim.state.n), typeof(b.cells.order), flat(so), flat(sim.state.arrays["force"]))
 
 
+@pytest.mark.skipif((os.cpu_count() or 1) < 2, reason="nothing is compiled aside on one core")
+def test_a_first_run_compiles_each_shared_function_once(tmp_path):
+    """A first run in a fresh cache (another process): the fixed functions the first child
+    compiles (sums, scalar shadow geometry) are the drivers' own signatures, one each."""
+    (tmp_path / "basin.yaml").write_text(SCENE)
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "numba"), FISXKIT_CACHE_DIR=str(tmp_path / "kernels"))
+    code = "import fisxkit; print(fisxkit.load_scene('basin.yaml').prepare_kernels()['compiled'])"
+    done = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, env=env, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    entries = [p.name for p in (tmp_path / "numba").rglob("*.nbc")]
+    shared = [e for e in entries if e.startswith(("chunk_sums.", "shadows."))]
+    for name in ("add_chunks", "add_vertex_chunks", "scatter_sorted", "closest_on_triangle", "feature", "normal",
+                 "closest_on_segment"):
+        assert sum(e.split("-")[0].split(".")[-1] == name for e in shared) == 1, (name, shared)
+
+
 def test_a_pass_handed_aside_leaves_the_run_as_it_was(monkeypatch):
     """Every kernel handed aside (none run in the first pass, nothing forked): the second pass
     rebuilds the lists of faces and of segments the first left empty, and the run is the same
@@ -106,7 +123,7 @@ def test_a_pass_handed_aside_leaves_the_run_as_it_was(monkeypatch):
             monkeypatch.setattr(aside.Aside, "possible", staticmethod(lambda comm: True))
             monkeypatch.setattr(aside.Aside, "take", lambda self, kernel, args, heavy=False:
                                 heavies.setdefault(kernel.py_func.__name__, heavy) in (True, False))
-            monkeypatch.setattr(aside.Aside, "call", lambda self, compile_some, module, nice=0: None)
+            monkeypatch.setattr(aside.Aside, "call", lambda self, compile_some, module, nice=aside.LIGHT: None)
             monkeypatch.setattr(cache, "machine_code_known", lambda module: False)
         sim.prepare_kernels()
         monkeypatch.undo()
@@ -115,7 +132,7 @@ def test_a_pass_handed_aside_leaves_the_run_as_it_was(monkeypatch):
         return sim.state.position.copy(), sim.backend.verlet.rebuilds
     heavies = {}
     (plain, rebuilt), (handed, rebuilt_handed) = run(False), run(True)
-    assert [name for name, heavy in heavies.items() if heavy] == ["phase1"]  # the phase driver holds a core
+    assert [name for name, heavy in heavies.items() if heavy] == ["phase1"]  # the one phase driver holds a core
     assert {"gather_phase1", "bodies", "shadow_list_faces", "shadow_list_cylinders"} <= set(heavies)
     assert np.array_equal(plain, handed) and rebuilt == rebuilt_handed
     assert 0.0 < plain[4:7, 2].min() < 0.07  # the drops met the floor's faces and stayed above them

@@ -4,6 +4,7 @@ fields a phase reads are copied into that order, the fused kernels run over the 
 their sums go back to the state's rows."""
 from __future__ import annotations
 
+import inspect
 import time
 
 import numba
@@ -11,6 +12,7 @@ from numba.core.errors import NumbaError
 import numpy as np
 
 from .. import fusion
+from ..pairgen import SCALAR_GEOMETRY
 from ..comm import local_ranks
 from ..state import PARTICLE_COLUMNS
 from ..timing import Timings
@@ -379,10 +381,22 @@ class SingleScope(Backend):
             self._call(f"advance{t.key}", env, [t])
             t0 = self.timings.tick(f"advance ({t.bound.spec.name})", t0)
 
-    @staticmethod
-    def compile_fixed():
-        """Compile (or load) the fixed kernels whose types are known before a pass."""
+    def compile_fixed(self):
+        """Compile (or load) the fixed kernels whose types are known before a pass: the shared
+        sums and, in float64, the shadow geometry's scalar functions that numba caches."""
         chunk_sums.compile_all()
+        if self.float32:
+            return
+        for kind in self.kinds:
+            for name in SCALAR_GEOMETRY[kind]:
+                function = getattr(self.kernels, name)
+                if getattr(getattr(function, "_cache", None), "_cache_file", None) is not None:
+                    function.compile((numba.types.float64,) * function.py_func.__code__.co_argcount)
+
+    def _heaviest(self) -> str:
+        """The phase driver with the longest pair loop: the longest compilation."""
+        return max((f"phase{p}" for p in self.plan.phases),
+                   key=lambda name: len(inspect.getsource(getattr(self.kernels, f"_list_{name}").py_func)), default="")
 
     def _call(self, name, env, terms):
         """Run generated kernel ``name`` with arguments from ``env`` (or, while ``aside`` is set,
@@ -390,7 +404,7 @@ class SingleScope(Backend):
         code it holds."""
         kernel = getattr(self.kernels, name)
         args = [env[a] for a in getattr(self.kernels, f"ARGS_{name}")]
-        if self.aside is not None and self.aside.take(kernel, args, heavy=name.startswith("phase")):
+        if self.aside is not None and self.aside.take(kernel, args, heavy=name == self._heaviest()):
             return
         try:
             kernel(*args)
