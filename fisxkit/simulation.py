@@ -274,7 +274,7 @@ class Simulation:
         if known is False and hasattr(self.backend, "aside") and Aside.possible(self.comm):
             aside = self.backend.aside = Aside()  # a first run: a pass that has the generated kernels compiled in parallel
             try:
-                aside.call(self._compile_fixed, module)
+                aside.call(self._compile_fixed, module, nice=0)  # what the heavy child loads first
                 self.backend.forces(self.state)
             finally:
                 self.backend.aside = None

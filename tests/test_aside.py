@@ -79,7 +79,7 @@ def test_a_light_child_compiles_at_a_lower_priority(tmp_path):
     helper = aside.Aside()
     helper.call(lambda: out.write_text(str(os.nice(0))), sys.modules[__name__], aside.LIGHT)
     helper.finish()
-    assert int(out.read_text()) == os.nice(0) + aside.LIGHT
+    assert int(out.read_text()) == min(os.nice(0) + aside.LIGHT, 19)
 
 
 def test_the_shared_sums_are_compiled_aside_for_the_types_the_drivers_pass():
@@ -88,7 +88,7 @@ def test_the_shared_sums_are_compiled_aside_for_the_types_the_drivers_pass():
     sim = from_text(SCENE, "basin.yaml")
     sim.step()
     b = sim.backend
-    sums = {f.__name__: sig for f, sig in chunk_sums.SIGNATURES}
+    sums = {name: sig for name, (_, sig) in chunk_sums.SIGNATURES.items()}
     bufs = next(iter(b._chunk_bufs.values()))
     vbuf = next(v for k, v in b._vertices.items() if k.startswith("chunk_vbuf_"))
     so = next(iter(b._buffers.values()))
@@ -97,20 +97,29 @@ def test_the_shared_sums_are_compiled_aside_for_the_types_the_drivers_pass():
     assert sums["scatter_sorted"] == (typeof(sim.state.n), typeof(b.cells.order), flat(so), flat(sim.state.arrays["force"]))
 
 
-@pytest.mark.skipif((os.cpu_count() or 1) < 2, reason="nothing is compiled aside on one core")
-def test_a_first_run_compiles_each_shared_function_once(tmp_path):
-    """A first run in a fresh cache (another process): the fixed functions the first child
-    compiles (sums, scalar shadow geometry) are the drivers' own signatures, one each."""
+def test_the_fixed_kernels_compiled_first_are_the_ones_the_drivers_call(tmp_path):
+    """In a fresh cache (another process), ``compile_fixed`` then the drivers compiled in that
+    process: each shared function keeps the one signature compiled first, the one the drivers
+    call (a driver calling another would have compiled a second)."""
     (tmp_path / "basin.yaml").write_text(SCENE)
     env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "numba"), FISXKIT_CACHE_DIR=str(tmp_path / "kernels"))
-    code = "import fisxkit; print(fisxkit.load_scene('basin.yaml').prepare_kernels()['compiled'])"
-    done = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, env=env, capture_output=True, text=True, timeout=300)
+    code = ("import fisxkit\nfrom fisxkit import aside\naside.Aside.possible = staticmethod(lambda comm: False)\n"
+            "sim = fisxkit.load_scene('basin.yaml')\nsim.backend.compile_fixed()\nsim.prepare_kernels()\nk = sim.backend.kernels\n"
+            "print({n: len(getattr(k, n).signatures) for n in ('_tri', '_feature', '_normal', '_seg', '_add_chunks', "
+            "'_add_vertex_chunks', '_scatter_sorted')})")
+    done = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, env=env, capture_output=True, text=True, timeout=300, check=False)
     assert done.returncode == 0, done.stderr
-    entries = [p.name for p in (tmp_path / "numba").rglob("*.nbc")]
-    shared = [e for e in entries if e.startswith(("chunk_sums.", "shadows."))]
-    for name in ("add_chunks", "add_vertex_chunks", "scatter_sorted", "closest_on_triangle", "feature", "normal",
-                 "closest_on_segment"):
-        assert sum(e.split("-")[0].split(".")[-1] == name for e in shared) == 1, (name, shared)
+    assert done.stdout.strip() == str({n: 1 for n in ("_tri", "_feature", "_normal", "_seg", "_add_chunks",
+                                                      "_add_vertex_chunks", "_scatter_sorted")})
+
+
+def test_the_heavy_child_is_the_driver_of_the_longest_pair_loop_in_either_backend():
+    fluid = SCENE.replace("  gravity: {}", "  gravity: {}\n  attraction: {range: 0.2, stiffness: 1.0, rest_density: 4.0}")
+    for backend in ("single-scope", "multi-scope"):  # their drivers: phase<P>, tiles_phase<P>
+        b = from_text(fluid + f"backend: {{type: {backend}}}\n", "basin.yaml").backend
+        assert set(b.plan.phases) == {0, 1}  # the density phase's loop is the shorter
+        assert [name for name in ("phase0", "phase1", "tiles_phase0", "tiles_phase1", "gather_phase1") if b._heavy(name)] == [
+            "phase1", "tiles_phase1"]
 
 
 def test_a_pass_handed_aside_leaves_the_run_as_it_was(monkeypatch):

@@ -45,12 +45,13 @@ def scatter_sorted(n, order, so, out):
 # the types every generated driver passes: float64 sums, int32 rows (fisxkit/backends/cells.py);
 # tuples of types, not strings (numba's cache keys an entry on the signature as given)
 _ROWS, _SUMS = types.int32[::1], types.float64[:, ::1]
-SIGNATURES = ((add_chunks, (_SUMS, types.float64[::1])),
-              (add_vertex_chunks, (_ROWS, types.float64[:, :, ::1], _SUMS)),
-              (scatter_sorted, (types.int64, _ROWS, _SUMS, _SUMS)))
+SIGNATURES = {"add_chunks": (add_chunks, (_SUMS, types.float64[::1])),
+              "add_vertex_chunks": (add_vertex_chunks, (_ROWS, types.float64[:, :, ::1], _SUMS)),
+              "scatter_sorted": (scatter_sorted, (types.int64, _ROWS, _SUMS, _SUMS))}
 
 
-def compile_all():
-    """Compile (or load) every sum for the types the generated drivers pass."""
-    for function, signature in SIGNATURES:
+def compile_all(names=SIGNATURES):
+    """Compile (or load) the sums ``names`` for the types the generated drivers pass."""
+    for name in names:
+        function, signature = SIGNATURES[name]
         function.compile(signature)

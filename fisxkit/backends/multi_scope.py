@@ -43,6 +43,10 @@ class MultiScope(SingleScope):
         if tiles is not None and params.get("tile_size") is not None:
             raise ParamError("tile_size", "give tiles or tile_size, not both")
 
+    def compile_fixed(self):
+        """As single-scope's, less the shared sums: the tiles' drivers do not call them."""
+        self._compile_geometry()
+
     def __init__(self, model, state, params, comm=None):
         self.comm = comm or world()
         super().__init__(model, state, params)

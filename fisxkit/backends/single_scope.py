@@ -4,7 +4,6 @@ fields a phase reads are copied into that order, the fused kernels run over the 
 their sums go back to the state's rows."""
 from __future__ import annotations
 
-import inspect
 import time
 
 import numba
@@ -73,6 +72,7 @@ class SingleScope(Backend):
         self._vertex_rows = None  # the geometry vertices' state rows (shadows only)
         self._own_listed = None  # per listed kind: whether the lists hold a row's own node's geometry
         self.aside = None  # fisxkit.aside.Aside: while set, generated kernels compile in child processes
+        self._heaviest = None  # the phase whose driver compiles longest (found on the first call aside)
         self.particles_changed(state)
         self.update_params()
 
@@ -382,9 +382,14 @@ class SingleScope(Backend):
             t0 = self.timings.tick(f"advance ({t.bound.spec.name})", t0)
 
     def compile_fixed(self):
-        """Compile (or load) the fixed kernels whose types are known before a pass: the shared
-        sums and, in float64, the shadow geometry's scalar functions that numba caches."""
-        chunk_sums.compile_all()
+        """Compile (or load) the fixed kernels whose types are known before a pass: in float64
+        the shadow geometry's scalar functions that numba caches, then the shared sums the
+        drivers call."""
+        self._compile_geometry()
+        chunk_sums.compile_all({"scatter_sorted"} | ({"add_chunks"} if any(map(self.plan.half, self.plan.phases)) else set())
+                               | ({"add_vertex_chunks"} if self.kinds else set()))
+
+    def _compile_geometry(self):
         if self.float32:
             return
         for kind in self.kinds:
@@ -393,10 +398,14 @@ class SingleScope(Backend):
                 if getattr(getattr(function, "_cache", None), "_cache_file", None) is not None:
                     function.compile((numba.types.float64,) * function.py_func.__code__.co_argcount)
 
-    def _heaviest(self) -> str:
-        """The phase driver with the longest pair loop: the longest compilation."""
-        return max((f"phase{p}" for p in self.plan.phases),
-                   key=lambda name: len(inspect.getsource(getattr(self.kernels, f"_list_{name}").py_func)), default="")
+    def _heavy(self, name) -> bool:
+        """Whether kernel ``name`` is the driver of the phase with the longest pair loop (the
+        longest compilation: the first run's critical path)."""
+        if self._heaviest is None:
+            text = self.kernels.SOURCE
+            size = {p: len(text.partition(f"def _list_phase{p}(")[2].partition("\n@")[0]) for p in self.plan.phases}
+            self._heaviest = max(size, key=size.get) if size else -1
+        return name in (f"phase{self._heaviest}", f"tiles_phase{self._heaviest}")
 
     def _call(self, name, env, terms):
         """Run generated kernel ``name`` with arguments from ``env`` (or, while ``aside`` is set,
@@ -404,7 +413,7 @@ class SingleScope(Backend):
         code it holds."""
         kernel = getattr(self.kernels, name)
         args = [env[a] for a in getattr(self.kernels, f"ARGS_{name}")]
-        if self.aside is not None and self.aside.take(kernel, args, heavy=name == self._heaviest()):
+        if self.aside is not None and self.aside.take(kernel, args, heavy=self._heavy(name)):
             return
         try:
             kernel(*args)
