@@ -39,14 +39,20 @@ dynamics:
 """
 
 
-def test_a_kernel_compiled_aside_is_loaded_from_the_cache(tmp_path, monkeypatch):
-    source = tmp_path / "aside_probe.py"
+def probe(tmp_path, monkeypatch, name):
+    """A fresh module of one cached numba function, ``twice``, in a file of its own."""
+    source = tmp_path / f"{name}.py"
     source.write_text("from numba import njit\n\n@njit(cache=True)\ndef twice(a):\n    return 2.0 * a.sum()\n")
     monkeypatch.syspath_prepend(str(tmp_path))
-    spec = importlib.util.spec_from_file_location("aside_probe", source)
+    spec = importlib.util.spec_from_file_location(name, source)
     module = importlib.util.module_from_spec(spec)
-    sys.modules["aside_probe"] = module
+    monkeypatch.setitem(sys.modules, name, module)
     spec.loader.exec_module(module)
+    return module
+
+
+def test_a_kernel_compiled_aside_is_loaded_from_the_cache(tmp_path, monkeypatch):
+    module = probe(tmp_path, monkeypatch, "aside_probe")
     a = np.arange(4.0)
     helper = aside.Aside()
     assert helper.take(module.twice, [a])
@@ -57,13 +63,7 @@ def test_a_kernel_compiled_aside_is_loaded_from_the_cache(tmp_path, monkeypatch)
 
 
 def test_compilations_called_aside_are_counted_and_loaded(tmp_path, monkeypatch):
-    source = tmp_path / "aside_called.py"
-    source.write_text("from numba import njit\n\n@njit(cache=True)\ndef twice(a):\n    return 2.0 * a.sum()\n")
-    monkeypatch.syspath_prepend(str(tmp_path))
-    spec = importlib.util.spec_from_file_location("aside_called", source)
-    module = importlib.util.module_from_spec(spec)
-    sys.modules["aside_called"] = module
-    spec.loader.exec_module(module)
+    module = probe(tmp_path, monkeypatch, "aside_called")
     helper = aside.Aside()
     helper.call(lambda: module.twice.compile((types.float64[::1],)), module)
     assert helper.finish() == 1 and cache.compiled_since(module, 0) == 0
