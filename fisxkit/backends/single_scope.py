@@ -71,6 +71,7 @@ class SingleScope(Backend):
         self._rows = None  # (capacity, the tables' particle rows) the row-indexed structures were built for
         self._vertex_rows = None  # the geometry vertices' state rows (shadows only)
         self._own_listed = None  # per listed kind: whether the lists hold a row's own node's geometry
+        self._grown = {}  # "fc"/"sc": (the binning's items, lo, hi, growth, its entries' grown boxes)
         self.aside = None  # fisxkit.aside.Aside: while set, generated kernels compile in child processes
         self._heaviest = None  # the phase whose driver compiles longest (found on the first call aside)
         self.particles_changed(state)
@@ -334,11 +335,13 @@ class SingleScope(Backend):
             if kind not in self._listed:
                 continue
             fill = getattr(self.kernels, f"shadow_list_{kind}")
-            binned = binning[f"{prefix}_items"]
+            binned, lo, hi = (binning[f"{prefix}_{k}"] for k in ("items", "lo", "hi"))
             own = self._own_listed[kind]
-            args = (spos, snode, self.cells.scell, binning[f"{prefix}_start"], binned,
-                    np.take(binning[f"{prefix}_lo"], binned, axis=0) - grow,
-                    np.take(binning[f"{prefix}_hi"], binned, axis=0) + grow,
+            boxes = self._grown.get(prefix)  # each binned entry's box, grown: kept with the binning
+            if boxes is None or boxes[0] is not binned or boxes[1] is not lo or boxes[2] is not hi or boxes[3] != grow:
+                boxes = self._grown[prefix] = (binned, lo, hi, grow, np.take(lo, binned, axis=0) - grow,
+                                               np.take(hi, binned, axis=0) + grow)
+            args = (spos, snode, self.cells.scell, binning[f"{prefix}_start"], binned, boxes[4], boxes[5],
                     self._shadow[verts], self._shadow[f"{verts}_node"], own, self.cells.rank,
                     self.verlet.shadow_cutoff ** 2)
             start, end = np.zeros(n + 1, np.int64), np.empty(n, np.int64)
