@@ -7,8 +7,9 @@ compiles it for those argument types into numba's cache (which writes each entry
 rename) and exits, while this process goes on to the next kernel instead of running it. The
 second pass runs every kernel, loading what the children compiled. One more child starts
 first, on the core the pass leaves idle while it compiles the cell and list kernels: it
-compiles the fixed kernels whose types are known before the pass (the integrator's, and the
-sums each generated driver calls). Only where ``fork`` is safe
+compiles the fixed kernels whose types are known before the pass (the scalar shadow geometry,
+the sums each generated driver calls, the integrator's). Every child but the one compiling the
+longest phase driver (the critical path) runs at the lowest priority. Only where ``fork`` is safe
 and useful: Linux, one process (never under MPI), numba's cache on, more than one core.
 """
 from __future__ import annotations
