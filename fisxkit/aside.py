@@ -19,7 +19,7 @@ import sys
 
 import numba
 
-from .cache import compiled_since
+from .cache import cached_on_disk, compiled_since
 
 FAILED = 255  # a child's exit status when its compilation failed
 LIGHT = 19  # the niceness of every child but the heavy one's: it holds a core, they share the rest
@@ -41,7 +41,7 @@ class Aside:
         where it is compiled already or is no cached numba function. A child not ``heavy``
         runs at the lowest priority: the heavy one (the longest compilation, the critical path)
         holds a core, the others fill the time it leaves."""
-        if getattr(getattr(kernel, "_cache", None), "_cache_file", None) is None:
+        if not cached_on_disk(kernel):
             return False
         sig = tuple(numba.typeof(a) for a in args)
         if sig in kernel.overloads:

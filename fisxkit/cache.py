@@ -125,10 +125,14 @@ def import_source(name: str, source: str, path: Path):
     return module
 
 
+def cached_on_disk(fn) -> bool:
+    """Whether ``fn`` is a numba function whose machine code numba's cache keeps (``cache=True``)."""
+    return getattr(getattr(fn, "_cache", None), "_cache_file", None) is not None
+
+
 def _cached_functions(module) -> list:
     """The cached numba functions ``module`` names, each once (a name may alias another)."""
-    found = {id(fn): fn for fn in vars(module).values() if getattr(getattr(fn, "_cache", None), "_cache_file", None)}
-    return list(found.values())
+    return list({id(fn): fn for fn in vars(module).values() if cached_on_disk(fn)}.values())
 
 
 def machine_code_known(module) -> bool | None:

@@ -11,12 +11,13 @@ from numba.core.errors import NumbaError
 import numpy as np
 
 from .. import fusion
-from ..pairgen import SCALAR_GEOMETRY
+from ..cache import cached_on_disk
 from ..comm import local_ranks
+from ..pairgen import SCALAR_GEOMETRY
 from ..state import PARTICLE_COLUMNS
 from ..timing import Timings
-from .base import Backend
 from . import chunk_sums
+from .base import Backend
 from .cells import CellList, bin_boxes, edge_sharing, near, vertex_lists
 from .verlet import NeighbourList, Verlet
 
@@ -389,8 +390,12 @@ class SingleScope(Backend):
         the shadow geometry's scalar functions that numba caches, then the shared sums the
         drivers call."""
         self._compile_geometry()
-        chunk_sums.compile_all({"scatter_sorted"} | ({"add_chunks"} if any(map(self.plan.half, self.plan.phases)) else set())
-                               | ({"add_vertex_chunks"} if self.kinds else set()))
+        sums = ["scatter_sorted"]  # every driver; the chunks' buffers in a half list's, the vertices' with shadows
+        if any(map(self.plan.half, self.plan.phases)):
+            sums.append("add_chunks")
+        if self.kinds:
+            sums.append("add_vertex_chunks")
+        chunk_sums.compile_all(sums)
 
     def _compile_geometry(self):
         if self.float32:
@@ -398,7 +403,7 @@ class SingleScope(Backend):
         for kind in self.kinds:
             for name in SCALAR_GEOMETRY[kind]:
                 function = getattr(self.kernels, name)
-                if getattr(getattr(function, "_cache", None), "_cache_file", None) is not None:
+                if cached_on_disk(function):
                     function.compile((numba.types.float64,) * function.py_func.__code__.co_argcount)
 
     def _heavy(self, name) -> bool:
