@@ -158,6 +158,10 @@ def _scope_source(w, plan, phase, ph, listed):
         w(1, "fpt = np.empty((m, 6))")
         w(1, "ffeat = np.empty(m, np.int64)")
         w(1, "fkey = np.empty(m, np.int64)")
+    staged = listed and ph.half  # the partners' shares go through stack blocks (fisxkit/backends/scratch.py)
+    stage = [f"t_{o.name}{comp}" for o in ph.outputs for comp in components(o.shape)] if staged else []
+    for t in stage:
+        w(1, f"{t} = carray(_stack_block(), _BLOCK)")
     w(1, "for i in range(i0, i1):")
     d = 2
     w(d, "xi = s_position[i, 0]")
@@ -178,7 +182,13 @@ def _scope_source(w, plan, phase, ph, listed):
         for comp in components(o.shape):
             w(d, f"a_{o.name}{comp} = 0.0")
     w(d, "c = scell[i]")
-    if listed:
+    if staged:  # a block of entries computed into the stack (this loop vectorises), then scattered
+        w(d, "for b_ in range(nb_start[i], nb_end[i], _BLOCK):")
+        w(d + 1, "m_ = min(_BLOCK, nb_end[i] - b_)")
+        w(d + 1, "for q_ in range(m_):")
+        w(d + 2, "j = nb_items[b_ + q_]")
+        dd = d + 2
+    elif listed:
         w(d, "for e_ in range(nb_start[i], nb_end[i]):")
         w(d + 1, "j = nb_items[e_]")
         dd = d + 1
@@ -215,17 +225,27 @@ def _scope_source(w, plan, phase, ph, listed):
         w(dd, "in_ = d2 < rc2")
     if not all(speculative(t) for t in ph.pterms):
         w(dd, "if not in_:")
+        for t in stage:
+            w(dd + 1, f"{t}[q_] = 0.0")
         w(dd + 1, "continue")
-    emit_pair_geometry(w, dd, ph.need, "j", "id_i_ < s_id[j]", selects=True)
+    w(dd, "id_j_ = s_id[j]")  # loaded whether or not the pair is coincident: a conditional load would not vectorise
+    emit_pair_geometry(w, dd, ph.need, "j", "id_i_ < id_j_", selects=True)
     for line in j_lines:
         w(dd, line)
     emit_terms(w, dd, ph.pterms, ph.outputs, side, guard=True, mask="in_")
     for o in ph.outputs:
         for comp in components(o.shape):
             w(dd, f"a_{o.name}{comp} += p_{o.name}{comp}")
-            if ph.half:
-                sign = "-=" if o.reaction == "opposite" else "+="
-                w(dd, f"buf_{o.name}[j{', ' + comp[1:] if comp else ''}] {sign} p_{o.name}{comp}")
+            if staged:
+                w(dd, f"t_{o.name}{comp}[q_] = p_{o.name}{comp}")
+            elif ph.half:
+                w(dd, f"buf_{o.name}[j{', ' + comp[1:] if comp else ''}] {_sign(o)} p_{o.name}{comp}")
+    if staged:
+        w(d + 1, "for q_ in range(m_):")
+        w(d + 2, "j = nb_items[b_ + q_]")
+        for o in ph.outputs:
+            for comp in components(o.shape):
+                w(d + 2, f"buf_{o.name}[j{', ' + comp[1:] if comp else ''}] {_sign(o)} t_{o.name}{comp}[q_]")
     if "faces" in ph.kinds:
         _emit_shadow(w, d, plan, ph, "faces", listed)
     if "cylinders" in ph.kinds:
@@ -235,6 +255,11 @@ def _scope_source(w, plan, phase, ph, listed):
             w(d, f"own_{o.name}[i{', ' + comp[1:] if comp else ''}] += a_{o.name}{comp}")
     w(0)
     w(0)
+
+
+def _sign(output) -> str:
+    """How a pair's share reaches the partner: the opposite (a force) or the same (a density)."""
+    return "-=" if output.reaction == "opposite" else "+="
 
 
 def _interpolated(plan, fields, suffix, ranks, weights):

@@ -8,6 +8,7 @@ import pytest
 
 import fisxkit
 from conftest import scene
+from fisxkit.backends import scratch
 
 pytestmark = pytest.mark.usefixtures("backend")  # every test on every backend (conftest.py)
 
@@ -124,6 +125,20 @@ def test_fused_combination_equals_naive_sum(names):
         assert np.abs(s.heat - heat).max() <= 1e-12 * np.abs(heat).max()
     phases = sim.kernel_source().count("\ndef _scope_phase")
     assert phases == (2 if "attraction" in names else 1)  # one traversal per phase, whatever the mix
+
+
+def test_rows_with_more_partners_than_a_scratch_block_meet_all_of_them(backend):
+    """single-scope stages each row's list in blocks of scratch.BLOCK entries: a reach of
+    0.40 m at a spacing of 0.095 m lists up to 120 partners a row (two blocks), every one counted."""
+    sim = scene(fluid_text(["repulsion", "attraction", "viscosity"]).replace("range: 0.24", "range: 0.40"))
+    sim.step()
+    s = sim.state
+    sim.backend.forces(s)
+    if backend == "single-scope":
+        longest = max(int((nl.end - nl.start)[:s.n].max()) for nl in sim.backend.lists.values())
+        assert longest > scratch.BLOCK
+    force, _ = naive(s, sim.model, ["repulsion", "attraction", "viscosity"])
+    assert np.abs(s.force - force).max() <= 1e-12 * np.abs(force).max()
 
 
 def test_momentum_conserved_with_attraction_and_viscosity():

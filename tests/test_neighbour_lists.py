@@ -1,6 +1,10 @@
 """single-scope's Verlet lists: exact lists, rebuilt exactly when needed, the same forces as a
 fresh list every step, chunks that never share rows, float32 storage within its error, the
 serial path for small scenes."""
+import inspect
+import platform
+import re
+
 import numba
 import numpy as np
 import pytest
@@ -123,6 +127,26 @@ def test_chunks_never_share_rows_and_threads_do_not_change_the_run(monkeypatch, 
     assert runs[0].backend.threads == 1 and runs[1].backend.threads == 2
     for field in runs[0].state.arrays:
         assert np.array_equal(runs[0].state.arrays[field], runs[1].state.arrays[field]), field
+
+
+@pytest.mark.skipif(platform.machine().lower() not in ("x86_64", "amd64", "aarch64", "arm64"), reason="no SIMD ISA known")
+def test_the_pair_loop_of_a_half_list_vectorises(monkeypatch):
+    """The partners' shares go through stack scratch (fisxkit/backends/scratch.py), so LLVM
+    vectorises the loop that gathers the partners and evaluates the laws: its IR holds a
+    vector square root (1.5x the scalar loop on fluid-box). Written straight to the partners'
+    rows, the loop stays scalar."""
+    sim = box(12)
+    seen = {}
+    call = sim.backend._call
+    monkeypatch.setattr(sim.backend, "_call", lambda name, env, terms: (seen.setdefault(name, dict(env)), call(name, env, terms)))
+    sim.step()
+    kernel = sim.backend.kernels._list_phase1
+    names = list(inspect.signature(kernel.py_func).parameters)
+    env = dict(seen["phase1"], i0=0, i1=0, own_force=seen["phase1"]["so_force"], buf_force=seen["phase1"]["so_force"])
+    fresh = numba.njit(fastmath=True, error_model="numpy")(kernel.py_func)  # compiled here, not loaded: its IR can be read
+    fresh(*[env[a] for a in names])
+    ir = "".join(fresh.inspect_llvm().values())
+    assert re.search(r"llvm\.sqrt\.v\d+f64", ir)
 
 
 def test_buffered_chunks_hold_equal_work_with_listed_faces_counted():
