@@ -67,13 +67,11 @@ def _fill(spos, scell, cell_lo, cell_hi, nx, ny, nz, cut2, half, masked, snode, 
         far[k] = reach_k
 
 
-@njit(cache=True)
+@njit(parallel=True, cache=True)
 def _largest_move2(pos, ref):
     m = 0.0
-    for i in range(pos.shape[0]):
-        d = (pos[i, 0] - ref[i, 0]) ** 2 + (pos[i, 1] - ref[i, 1]) ** 2 + (pos[i, 2] - ref[i, 2]) ** 2
-        if d > m:
-            m = d
+    for i in prange(pos.shape[0]):
+        m = max(m, (pos[i, 0] - ref[i, 0]) ** 2 + (pos[i, 1] - ref[i, 1]) ** 2 + (pos[i, 2] - ref[i, 2]) ** 2)
     return m
 
 
