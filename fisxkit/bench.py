@@ -58,7 +58,8 @@ BINDERS = "    binders: {connect: lattice, stiffness: 50.0, damping: 0.2}\n"
 GATE = 0.85  # --compare fails below this fraction of the baseline's ratio
 
 
-def box_yaml(n: int, workload: str = "fluid-box", threads: int = 0, backend: str = "single-scope") -> str:
+def box_yaml(n: int, workload: str = "fluid-box", threads: int = 0, backend: str = "single-scope",
+             precision: str = "float64") -> str:
     side = n * SPACING
     container = workload == "fluid-container"
     material, dynamics = WORKLOADS["fluid" if container else workload]
@@ -79,7 +80,7 @@ def box_yaml(n: int, workload: str = "fluid-box", threads: int = 0, backend: str
 scene: {{name: {workload}-{n}, seed: 12345}}
 time: {{frames: 1, frame_time: 1.0}}
 integrator: {{step: fixed, dt: 1.0e-3, max_move: 10.0}}
-backend: {{type: {backend}, threads: {threads}}}
+backend: {{type: {backend}, threads: {threads}{", precision: float32" if precision == "float32" else ""}}}
 materials:
   fluid: {material}{wall_material}
 nodes:
@@ -99,9 +100,10 @@ nodes:
 """
 
 
-def fluid_box(n: int, threads: int = 0, workload: str = "fluid-box", backend: str = "single-scope"):
+def fluid_box(n: int, threads: int = 0, workload: str = "fluid-box", backend: str = "single-scope",
+              precision: str = "float64"):
     from .simulation import from_text
-    return from_text(box_yaml(n, workload, threads, backend), f"<{workload} n={n}>")
+    return from_text(box_yaml(n, workload, threads, backend, precision), f"<{workload} n={n}>")
 
 
 def mean_neighbours(pos, h=2.0) -> float:
@@ -142,10 +144,11 @@ def _timed(step, steps):
 
 
 def measure(n: int, steps: int = 200, threads: int = 0, repeat: int = 2, warmup: int = 10,
-            workload: str = "fluid-box", backend: str = "single-scope", reference: bool = True) -> dict:
+            workload: str = "fluid-box", backend: str = "single-scope", reference: bool = True,
+            precision: str = "float64") -> dict:
     """fisxkit on a workload of n³ particles and (``reference``) the hand-written loop on the
     fluid-box lattice of the same n, passes alternated; the best pass of each counts."""
-    sim = fluid_box(n, threads, workload, backend)
+    sim = fluid_box(n, threads, workload, backend, precision)
     neighbours = mean_neighbours(sim.positions)  # before the first step: every process holds the whole box
     hand = yardstick.Yardstick(n) if reference else None
     for _ in range(warmup):
@@ -161,7 +164,7 @@ def measure(n: int, steps: int = 200, threads: int = 0, repeat: int = 2, warmup:
     N = sim.comm.sum(sim.state.n)  # under mpiexec: over every rank
     best = sim.comm.max(best)  # the slowest rank sets the pace
     out = {"workload": workload, "n": n, "particles": N, "steps": steps, "threads": sim.backend.threads,
-           "backend": backend, "seconds": best, "particle_steps_per_second": N * steps / best,
+           "backend": backend, "precision": precision, "seconds": best, "particle_steps_per_second": N * steps / best,
            "mean_neighbours": neighbours, "bytes_per_particle": footprint(sim) / max(sim.state.n, 1),
            "timings": dict(sim.timings), "decomposition": sim.backend.describe()}
     if hand is not None:
@@ -183,7 +186,8 @@ def startup(workload: str, n: int) -> dict:
 
 
 def key(r) -> str:
-    return f"{r['workload']}/{r['particles']}"
+    """A result's name in a baseline: workload/N, and /float32 for that precision."""
+    return f"{r['workload']}/{r['particles']}" + ("/float32" if r.get("precision") == "float32" else "")
 
 
 def compare(results, baseline: dict, say=print) -> bool:
@@ -229,7 +233,8 @@ def plot(results, path):
     fig, ax = plt.subplots(figsize=(6.4, 4.0))
     for workload in dict.fromkeys(r["workload"] for r in results):
         rows = sorted((r for r in results if r["workload"] == workload), key=lambda r: r["particles"])
-        ax.plot([r["particles"] for r in rows], [r["particle_steps_per_second"] / 1e6 for r in rows], "o-", label=workload)
+        label = workload + (" (float32)" if rows[0].get("precision") == "float32" else "")
+        ax.plot([r["particles"] for r in rows], [r["particle_steps_per_second"] / 1e6 for r in rows], "o-", label=label)
     hand = sorted({(r["particles"], r["reference_per_second"]) for r in results if r["workload"] == "fluid-box"})
     if hand:
         ax.plot([n for n, _ in hand], [v / 1e6 for _, v in hand], "k--", label="hand-written loop (fluid-box)")
@@ -251,11 +256,12 @@ def main(args) -> int:
     baseline = read_baseline(args.compare) if args.compare else None  # a bad file fails before the runs
     results = []
     for workload in args.workload:
-        say(f"workload {workload}, backend {args.backend}")
+        say(f"workload {workload}, backend {args.backend}, {args.precision}")
         say(f"{'N':>8} {'threads':>7} {'Mpart-steps/s':>14} {'hand loop':>10} {'ratio':>6} {'neighbours':>10} "
             f"{'B/particle':>10}")
         for n in args.n:
             r = measure(n, args.steps, args.threads, args.repeat, workload=workload, backend=args.backend,
+                        precision=args.precision,
                         reference=world().size == 1)  # under mpiexec the ranks share the cores: no hand loop beside
             if args.start:
                 r.update(startup(workload, n))

@@ -262,6 +262,8 @@ def parser():
     b.add_argument("--threads", type=at_least(0), default=0, help="0: all cores")
     b.add_argument("--repeat", type=at_least(1), default=2, help="timed passes of each side, alternated; the best counts")
     b.add_argument("--backend", default="single-scope", choices=["single-scope", "multi-scope"])
+    b.add_argument("--precision", default="float64", choices=["float64", "float32"],
+                   help="what the pair kernels read (single-scope's `precision`); sums and state stay float64")
     b.add_argument("--workload", nargs="+", default=["fluid-box"],
                    choices=["fluid-box", "fluid", "fluid-thermal", "fluid-container", "binders"],
                    help="fluid-box: the yardstick; fluid: repulsion + attraction + viscosity (two phases); "

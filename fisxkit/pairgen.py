@@ -158,10 +158,10 @@ def _scope_source(w, plan, phase, ph, listed):
         w(1, "fpt = np.empty((m, 6))")
         w(1, "ffeat = np.empty(m, np.int64)")
         w(1, "fkey = np.empty(m, np.int64)")
-    staged = listed and ph.half  # the partners' shares go through stack blocks (fisxkit/backends/scratch.py)
+    staged = ph.half  # the partners' shares go through stack blocks (fisxkit/backends/scratch.py)
     stage = [f"t_{o.name}{comp}" for o in ph.outputs for comp in components(o.shape)] if staged else []
-    for t in stage:
-        w(1, f"{t} = carray(_stack_block(), _BLOCK)")
+    for name in stage:
+        w(1, f"{name} = carray(_stack_block(), _BLOCK)")
     w(1, "for i in range(i0, i1):")
     d = 2
     w(d, "xi = s_position[i, 0]")
@@ -182,16 +182,8 @@ def _scope_source(w, plan, phase, ph, listed):
         for comp in components(o.shape):
             w(d, f"a_{o.name}{comp} = 0.0")
     w(d, "c = scell[i]")
-    if staged:  # a block of entries computed into the stack (this loop vectorises), then scattered
-        w(d, "for b_ in range(nb_start[i], nb_end[i], _BLOCK):")
-        w(d + 1, "m_ = min(_BLOCK, nb_end[i] - b_)")
-        w(d + 1, "for q_ in range(m_):")
-        w(d + 2, "j = nb_items[b_ + q_]")
-        dd = d + 2
-    elif listed:
-        w(d, "for e_ in range(nb_start[i], nb_end[i]):")
-        w(d + 1, "j = nb_items[e_]")
-        dd = d + 1
+    if listed:  # the row's partners: list slots [lo, hi), or the rows [lo, hi) of each stencil cell
+        lo, hi, at, depth = "nb_start[i]", "nb_end[i]", "nb_items[{}]", d
     else:
         w(d, "cz = c // nxy")
         w(d, "cy = (c - cz * nxy) // nx")
@@ -207,8 +199,17 @@ def _scope_source(w, plan, phase, ph, listed):
         if ph.half:
             w(d + 1, "if t == 0:")
             w(d + 2, "j0 = i + 1")
-        w(d + 1, "for j in range(j0, cell_hi[q]):")
-        dd = d + 2
+        lo, hi, at, depth = "j0", "cell_hi[q]", "{}", d + 1
+    if staged:  # a block of partners computed into the stack (this loop vectorises), then scattered
+        w(depth, f"for b_ in range({lo}, {hi}, _BLOCK):")
+        w(depth + 1, f"m_ = min(_BLOCK, {hi} - b_)")
+        w(depth + 1, "for q_ in range(m_):")
+        w(depth + 2, f"j = {at.format('b_ + q_')}")
+        dd = depth + 2
+    else:
+        w(depth, f"for e_ in range({lo}, {hi}):")
+        w(depth + 1, f"j = {at.format('e_')}")
+        dd = depth + 1
     if not ph.half and not listed:  # a full list never names the row itself
         w(dd, "if j == i:")
         w(dd + 1, "continue")
@@ -225,8 +226,8 @@ def _scope_source(w, plan, phase, ph, listed):
         w(dd, "in_ = d2 < rc2")
     if not all(speculative(t) for t in ph.pterms):
         w(dd, "if not in_:")
-        for t in stage:
-            w(dd + 1, f"{t}[q_] = 0.0")
+        for name in stage:
+            w(dd + 1, f"{name}[q_] = 0.0")
         w(dd + 1, "continue")
     w(dd, "id_j_ = s_id[j]")  # loaded whether or not the pair is coincident: a conditional load would not vectorise
     emit_pair_geometry(w, dd, ph.need, "j", "id_i_ < id_j_", selects=True)
@@ -238,14 +239,12 @@ def _scope_source(w, plan, phase, ph, listed):
             w(dd, f"a_{o.name}{comp} += p_{o.name}{comp}")
             if staged:
                 w(dd, f"t_{o.name}{comp}[q_] = p_{o.name}{comp}")
-            elif ph.half:
-                w(dd, f"buf_{o.name}[j{', ' + comp[1:] if comp else ''}] {_sign(o)} p_{o.name}{comp}")
     if staged:
-        w(d + 1, "for q_ in range(m_):")
-        w(d + 2, "j = nb_items[b_ + q_]")
+        w(depth + 1, "for q_ in range(m_):")
+        w(depth + 2, f"j = {at.format('b_ + q_')}")
         for o in ph.outputs:
             for comp in components(o.shape):
-                w(d + 2, f"buf_{o.name}[j{', ' + comp[1:] if comp else ''}] {_sign(o)} t_{o.name}{comp}[q_]")
+                w(depth + 2, f"buf_{o.name}[j{', ' + comp[1:] if comp else ''}] {_sign(o)} t_{o.name}{comp}[q_]")
     if "faces" in ph.kinds:
         _emit_shadow(w, d, plan, ph, "faces", listed)
     if "cylinders" in ph.kinds:

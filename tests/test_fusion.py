@@ -131,8 +131,8 @@ def test_one_neighbour_loop_per_phase(cloud):
     phase_fns = [p for p in phases if re.match(r"_scope_phase\d+\(", p)]  # the traversal; drivers schedule it
     assert len(phase_fns) == 1  # repulsion and pair-damping share phase 1
     body = phase_fns[0].split("\n\n\n")[0]
-    assert body.count("for j in range(") == 1
-    assert "_f0_0(" in body and "_f1_0(" in body  # both pair dynamics inside that one loop
+    assert body.count("for b_ in range(") == 1  # one traversal of the partners (in blocks of stack scratch)
+    assert body.count("_f0_0(") == body.count("_f1_0(") == 1  # both pair dynamics inside that one loop
 
 
 def test_momentum_conserved_without_external_field():

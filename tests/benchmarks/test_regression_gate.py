@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 
-from fisxkit.bench import compare, measure, read_baseline
+from fisxkit.bench import compare, key, measure, read_baseline
 
 BASELINE = Path(__file__).with_name("baseline.json")
 CASES = [("fluid-box", 20), ("fluid", 20)]
@@ -45,3 +45,10 @@ def test_bench_compare_exits_1_on_a_regression_and_2_on_a_bad_baseline(tmp_path,
     bad.write_text('{"ratios": {"fluid-box/125": "fast"}}')
     assert main(["bench", "--n", "5", "--compare", str(bad)]) == 2
     assert f"{bad}: not a baseline" in capsys.readouterr().err
+
+
+def test_a_float32_measurement_reads_float32_copies_and_has_its_own_baseline_name():
+    wide, narrow = (measure(8, steps=2, repeat=1, warmup=1, precision=p, reference=False) for p in ("float64", "float32"))
+    assert (key(wide), key(narrow)) == ("fluid-box/512", "fluid-box/512/float32")
+    # the sorted copies of position, velocity, radius and inverse mass: 8 values a particle, 4 bytes fewer each
+    assert wide["bytes_per_particle"] - narrow["bytes_per_particle"] == 8 * 4
