@@ -5,7 +5,8 @@ scope, and the drivers that schedule scopes over threads.
 ``[i0, i1)`` of sorted arrays (``s_position`` ...), whose cell ``scell[i]`` is a cell of a
 local grid of ``nx * ny * nz`` cells starting at ``cb`` in ``cell_lo``/``cell_hi`` (the rows of
 each cell). It adds each outer row's own share to ``own_<out>[i]`` and, in a half
-traversal, the partner's share to ``buf_<out>[j]`` and the shadow vertices' to
+traversal, the partner's share to ``buf_<out>[j]`` (through blocks of stack scratch, so that
+the loop over the partners vectorises: fisxkit/backends/scratch.py) and the shadow vertices' to
 ``vbuf_<out>[vslot[row]]``. ``_list_phase<P>(i0, i1, nb_start, nb_end, nb_items, scell, ...)``
 is the same body over neighbour lists (fisxkit/backends/verlet.py) instead of the stencil,
 and over each row's own list of faces and segments (``fl_*``, ``sl_*``: those within the

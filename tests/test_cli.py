@@ -201,6 +201,9 @@ def test_resume_without_a_checkpoint_is_bad_input(tmp_path):
     assert f"error: --resume: no checkpoint at {tmp_path / 'empty' / 'checkpoint.npz'}" in result.stderr
 
 
+PARTNERS = r"for (?:b_|e_) in range\("  # a traversal's loop over partners (in blocks of stack scratch when half)
+
+
 def test_kernel_prints_one_neighbour_loop_per_phase():
     result = fisxkit("kernel", "scenes/jelly.yaml")
     assert result.returncode == 0, result.stderr
@@ -213,9 +216,9 @@ def test_kernel_prints_one_neighbour_loop_per_phase():
     phases = {name: body for name, body in functions.items() if re.fullmatch(r"_scope_phase\d+", name)}
     assert phases, sorted(functions)
     for name, body in phases.items():  # the traversal of one scope; the drivers (phase1, tiles_phase1) call it
-        assert body.count("for j in range(") == 1, name
+        assert len(re.findall(PARTNERS, body)) == 1, name
     assert {"phase1", "tiles_phase1"} <= set(functions)
     # jelly: repulsion is the only pair dynamic, so one phase; binders a bond loop, gravity a body loop
     assert len(phases) == 1
     assert any(name.startswith("bond") for name in functions) and "bodies" in functions
-    assert source.count("for j in range(") == 1
+    assert len(re.findall(PARTNERS, source)) == 2  # the stencil's traversal and the lists'

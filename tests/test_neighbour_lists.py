@@ -130,7 +130,8 @@ def test_chunks_never_share_rows_and_threads_do_not_change_the_run(monkeypatch, 
 
 
 @pytest.mark.skipif(platform.machine().lower() not in ("x86_64", "amd64", "aarch64", "arm64"), reason="no SIMD ISA known")
-def test_the_pair_loop_of_a_half_list_vectorises(monkeypatch):
+@pytest.mark.parametrize("kernel", ["_list_phase1", "_scope_phase1"])  # single-scope's lists, multi-scope's stencil
+def test_the_pair_loop_of_a_half_traversal_vectorises(monkeypatch, kernel):
     """The partners' shares go through stack scratch (fisxkit/backends/scratch.py), so LLVM
     vectorises the loop that gathers the partners and evaluates the laws: its IR holds a
     vector square root (1.5x the scalar loop on fluid-box). Written straight to the partners'
@@ -140,11 +141,11 @@ def test_the_pair_loop_of_a_half_list_vectorises(monkeypatch):
     call = sim.backend._call
     monkeypatch.setattr(sim.backend, "_call", lambda name, env, terms: (seen.setdefault(name, dict(env)), call(name, env, terms)))
     sim.step()
-    kernel = sim.backend.kernels._list_phase1
-    names = list(inspect.signature(kernel.py_func).parameters)
-    env = dict(seen["phase1"], i0=0, i1=0, own_force=seen["phase1"]["so_force"], buf_force=seen["phase1"]["so_force"])
-    fresh = numba.njit(fastmath=True, error_model="numpy")(kernel.py_func)  # compiled here, not loaded: its IR can be read
-    fresh(*[env[a] for a in names])
+    env = dict(seen["phase1"], i0=0, i1=0, cb=0, own_force=seen["phase1"]["so_force"], buf_force=seen["phase1"]["so_force"],
+               cell_lo=sim.backend.cells.cell_start[:-1], cell_hi=sim.backend.cells.cell_start[1:])
+    py = getattr(sim.backend.kernels, kernel).py_func
+    fresh = numba.njit(fastmath=True, error_model="numpy")(py)  # compiled here, not loaded: its IR can be read
+    fresh.compile(tuple(numba.typeof(env[a]) for a in inspect.signature(py).parameters))
     ir = "".join(fresh.inspect_llvm().values())
     assert re.search(r"llvm\.sqrt\.v\d+f64", ir)
 
