@@ -244,8 +244,9 @@ def _scope_source(w, plan, phase, ph, listed):
         w(depth + 1, "for q_ in range(m_):")
         w(depth + 2, f"j = {at.format('b_ + q_')}")
         for o in ph.outputs:
+            sign = "-=" if o.reaction == "opposite" else "+="
             for comp in components(o.shape):
-                w(depth + 2, f"buf_{o.name}[j{', ' + comp[1:] if comp else ''}] {_sign(o)} t_{o.name}{comp}[q_]")
+                w(depth + 2, f"buf_{o.name}[j{', ' + comp[1:] if comp else ''}] {sign} t_{o.name}{comp}[q_]")
     if "faces" in ph.kinds:
         _emit_shadow(w, d, plan, ph, "faces", listed)
     if "cylinders" in ph.kinds:
@@ -255,11 +256,6 @@ def _scope_source(w, plan, phase, ph, listed):
             w(d, f"own_{o.name}[i{', ' + comp[1:] if comp else ''}] += a_{o.name}{comp}")
     w(0)
     w(0)
-
-
-def _sign(output) -> str:
-    """How a pair's share reaches the partner: the opposite (a force) or the same (a density)."""
-    return "-=" if output.reaction == "opposite" else "+="
 
 
 def _interpolated(plan, fields, suffix, ranks, weights):

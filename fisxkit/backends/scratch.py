@@ -1,10 +1,11 @@
 """Row scratch on the stack for the generated pair loops.
 
-A half list's loop writes each pair's share to the partner's row, and LLVM cannot vectorise a
-loop that gathers from arrays it may also be writing. The generated loops instead put each
-share into a block of this scratch and scatter the block after: an array on the stack
-provably aliases no argument, so the loop that gathers and computes vectorises (AVX2 gathers
-here; fluid-box's pair loop 8.2 against 12.3 ns an entry on one thread).
+A half traversal (each pair once) writes each pair's share to the partner's row, and LLVM
+cannot vectorise a loop that gathers from arrays it may also be writing. The generated loops
+instead put each share into a block of this scratch and add the block to the partners' rows
+after: an array on the stack provably aliases no argument, so the loop that gathers and
+computes vectorises (AVX2 gathers here; fluid-box's pair loop 8.2 against 12.3 ns an entry on
+one thread).
 """
 from numba import types
 from numba.core import cgutils
