@@ -128,8 +128,9 @@ def test_fused_combination_equals_naive_sum(names):
 
 
 def test_rows_with_more_partners_than_a_scratch_block_meet_all_of_them(backend):
-    """single-scope stages each row's list in blocks of scratch.BLOCK entries: a reach of
-    0.40 m at a spacing of 0.095 m lists up to 120 partners a row (two blocks), every one counted."""
+    """A half traversal meets a row's partners in blocks of scratch.BLOCK: a reach of 0.40 m at
+    a spacing of 0.095 m lists up to 120 partners a row in single-scope (two blocks), every one
+    counted; on both backends the forces are the O(N²) sum's."""
     sim = scene(fluid_text(["repulsion", "attraction", "viscosity"]).replace("range: 0.24", "range: 0.40"))
     sim.step()
     s = sim.state
