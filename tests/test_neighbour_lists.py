@@ -156,6 +156,7 @@ def test_buffered_chunks_hold_equal_work_with_listed_faces_counted():
     sim = from_text("""
         scene: {name: boxed, seed: 9}
         integrator: {step: fixed, dt: 2.0e-4}
+        backend: {type: single-scope, skin: 0.1}  # the outer grains, 0.04 from a wall, list its faces
         materials:
           grain: {radius: 0.02, mass: 0.01}
           wall: {radius: 0.01, mass: 1.0}
@@ -300,3 +301,75 @@ def test_cylinder_contacts_with_reused_lists_are_every_step_in_the_rows_lists():
     assert contacts > 300 and reused.backend.describe()["neighbour_lists"]["rebuilds"] < 300, (contacts, reused.backend.describe()["neighbour_lists"])
     assert np.abs(fresh.positions - reused.positions).max() < 1e-10
     assert np.abs(reused.velocities[4:, 1:]).max() > 1.0  # the balls bounced off the chain
+
+
+def test_a_rebuild_refills_only_the_blocks_that_outgrew_their_slabs(monkeypatch):
+    """Squeezing the lowest layers to half their height doubles the lists of the blocks of rows
+    that hold them: those blocks (only) are filled again, past the others' slabs, and every list
+    stays exact; so do lists rebuilt at a larger and a smaller cutoff (room scaled to its
+    volume: most blocks fit)."""
+    from fisxkit.backends import verlet
+    fills = []
+    fill = verlet._fill
+    monkeypatch.setattr(verlet, "_fill", lambda *a: fills.append(len(a[12])) or fill(*a))
+    rng = np.random.default_rng(11)
+    pos = rng.uniform(0, 4, (2000, 3))
+    nl = NeighbourList(True)
+
+    def build(p, cut):
+        cells = CellList()
+        cells.build(p, cut)
+        spos = p[cells.order]
+        fills.clear()
+        nl.build(cells, spos, cut)
+        got = [(i, int(j)) for i in range(len(p)) for j in nl.items[nl.start[i]:nl.end[i]]]
+        assert len(got) == len(set(got)) and set(got) == {(i, j) for i, j in pairs_within(spos, cut) if j > i}
+        return list(fills)
+
+    assert build(pos, 0.7) == [verlet.BUILD_CHUNKS] * 2  # the first build counts, then fills every block
+    assert build(pos, 0.7) == [verlet.BUILD_CHUNKS]
+    grown = build(pos, 0.9)  # room for twice the entries (the volume's); a new grid puts other rows in a block
+    assert len(grown) == 1 or grown[1] < verlet.BUILD_CHUNKS / 2, grown
+    build(pos, 0.7)
+    assert build(pos, 0.7) == [verlet.BUILD_CHUNKS]
+    squeezed = pos.copy()
+    squeezed[pos[:, 2] < 1.0, 2] *= 0.5
+    refilled = build(squeezed, 0.7)
+    assert len(refilled) == 2 and 0 < refilled[1] < verlet.BUILD_CHUNKS / 2, refilled
+    build(squeezed, 0.5)
+
+
+def _rung(skin):
+    return round(4 * np.log2(skin / 0.1))
+
+
+@pytest.mark.parametrize("drift", [1e-4, 1e-3, 1e-2, 0.05])
+def test_a_tuned_skin_settles_where_a_step_costs_least(drift):
+    """A particle drifting ``drift`` reaches a check keeps a list of skin s for s / (2 drift)
+    checks: the skin settles within a rung of the ladder's least (1 + s)^3 (1 + REBUILD_COST /
+    steps per list), moving at most a factor 2 a rebuild; a given skin never moves."""
+    from fisxkit.backends import verlet
+    ladder = 0.1 * 2.0 ** (np.arange(verlet.RUNGS[0], verlet.RUNGS[1] + 1) / 4)
+    best = ladder[np.argmin((1 + ladder) ** 3 * (1 + verlet.REBUILD_COST * 2 * drift / ladder))]
+    for tuned in (True, False):
+        v = Verlet() if tuned else Verlet(0.05)
+        assert v.tuned == tuned and v.skin == 0.05
+        pos = np.zeros((3, 3))
+        skins = []
+        for _ in range(4000):
+            pos[1, 0] += drift
+            if v.stale(pos, 1.0, key=0):
+                v.built(pos, 1.0, key=0)
+                skins.append(v.skin)
+        assert all(0.5 <= b / a <= 2.0 for a, b in zip(skins, skins[1:]))
+        assert abs(_rung(v.skin) - _rung(best if tuned else 0.05)) <= 1, (skins, best)
+        assert v.describe()["skin_tuned"] == tuned
+
+
+def test_rebuilds_the_rows_forced_do_not_tune_the_skin():
+    v = Verlet()
+    pos = np.zeros((3, 3))
+    for key in range(20):  # new rows every check: nothing says how long a list would last
+        assert v.stale(pos, 1.0, key=key)
+        v.built(pos, 1.0, key=key)
+    assert v.skin == 0.05 and v.per_skin is None

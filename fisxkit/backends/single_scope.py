@@ -46,7 +46,7 @@ class SingleScope(Backend):
         numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
         self.threads = numba.get_num_threads()
         self.float32 = params.get("precision", "float64") == "float32"
-        self.verlet = Verlet(params.get("skin", 0.1))
+        self.verlet = Verlet(params.get("skin"))
         self.plan = fusion.plan(model, state)
         self.lists = {half: NeighbourList(half) for half in {self.plan.half(p) for p in self.plan.phases}}
         self.nchunks, self.chunk, self.coloured = 1, np.zeros(2, np.int64), True
