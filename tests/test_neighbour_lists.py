@@ -373,3 +373,34 @@ def test_rebuilds_the_rows_forced_do_not_tune_the_skin():
         assert v.stale(pos, 1.0, key=key)
         v.built(pos, 1.0, key=key)
     assert v.skin == 0.05 and v.per_skin is None
+
+
+def test_a_run_resumed_from_a_checkpoint_tunes_its_skin_as_the_uninterrupted_one():
+    """The tuning goes into checkpoints (JSON); the list in use when one is written is not
+    measured, as the resumed run's first list (built for its new rows) is not: both choose the
+    same skins after it."""
+    import json
+
+    def drift(v, pos, checks, key=0, speed=0.01):
+        skins = []
+        for _ in range(checks):
+            pos[1, 0] += speed
+            if v.stale(pos, 1.0, key=key):
+                v.built(pos, 1.0, key=key)
+            skins.append(v.skin)
+        return skins
+
+    full, pos = Verlet(), np.zeros((3, 3))
+    drift(full, pos, 200)  # tuned to 0.01 a check
+    assert full.skin != Verlet().skin
+    drift(full, pos, 100, speed=0.0)  # the list in use at the checkpoint lasts long
+    saved = json.loads(json.dumps(full.checkpoint()))
+    resumed = Verlet()
+    resumed.restore(saved)
+    pos[1, 0] += full.skin  # the next check rebuilds in both; slower after (a thinner skin is best)
+    pos_resumed = pos.copy()
+    after = drift(full, pos, 2000, speed=0.002)
+    assert after == drift(resumed, pos_resumed, 2000, key=1, speed=0.002)  # key 1: new rows, a list of its own
+    assert len(set(after)) > 1  # the skin did move after the checkpoint
+    with pytest.raises(ValueError, match="not a skin tuning"):
+        Verlet().restore({"rung": 99, "per_skin": 1.0})

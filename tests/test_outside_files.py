@@ -148,6 +148,8 @@ def resume_problem(path):
     ({"ledger": [1, 2]}, "its ledger is not a mapping of counts"),
     ({"ledger": {"emitted": "many"}}, "its ledger is not a mapping of counts"),
     ({"controllers": "x"}, "other controllers"),
+    ({"backend": [1]}, "its backend state is not a mapping"),
+    ({"backend": {"skin": {"rung": "thin"}}}, "its backend state cannot be read (not a skin tuning"),
     ({"format": 0}, "its format is 0, and this fisxkit reads format 1"),
     ({"frame": 7}, "is not the end of its frame 7"),
     ({"next_id": 2}, "ids are not unique, or not below its next_id"),

@@ -20,6 +20,10 @@ section, validated) and must provide:
   dynamics (failure diagnosis evaluates each dynamic alone);
 * ``update_params()``: re-read the dynamics' constants (``Simulation.set_params`` changed
   them; the next force pass uses them);
+* ``run_state()`` and ``restore_run_state(saved)``: what the backend learned from the run (a
+  JSON-able dict, saved in checkpoints; ``single-scope``: its tuned skin), and taking it up
+  when a run resumes (ValueError if ``saved`` is not such a dict), so that a resumed run
+  chooses as the uninterrupted one does;
 * ``kernels``: the generated kernel module (its numba functions are what
   ``Simulation.prepare_kernels`` counts as compiled or cached);
 * ``kernel_source()`` and ``kernel_path``: the generated kernel module and the cached file
@@ -61,6 +65,12 @@ class Backend:
 
     def update_params(self):
         raise NotImplementedError
+
+    def run_state(self) -> dict:
+        return {}
+
+    def restore_run_state(self, saved: dict):
+        pass
 
     def kernel_source(self) -> str:
         raise NotImplementedError

@@ -66,6 +66,9 @@ class MultiScope(SingleScope):
                                   f"({cutoff:.3g} m, the largest reach of the scene's pair dynamics); a tile must hold "
                                   f"at least one cell: give a tile_size >= {cutoff:.3g} m")
 
+    def run_state(self) -> dict:
+        return {}  # no neighbour lists: no skin tuned
+
     def size_buffers(self, state, cap):
         pass  # the tiles keep their own copies and accumulators (_room), sized to their rows
 

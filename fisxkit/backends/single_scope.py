@@ -144,6 +144,12 @@ class SingleScope(Backend):
         if self._own_listed is not None and self._own_listed != self._self_contact():
             self.verlet.key = None
 
+    def run_state(self) -> dict:
+        return {"skin": self.verlet.checkpoint()}
+
+    def restore_run_state(self, saved: dict):
+        self.verlet.restore(saved.get("skin", {}))
+
     def _self_contact(self) -> dict:
         """For each listed kind, whether some phase's shadow dynamic takes self-contact."""
         return {kind: any(self.constant_arrays[f"P{kinds[kind]}"][0] > 0.0

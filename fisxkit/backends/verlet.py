@@ -164,6 +164,7 @@ class Verlet:
         self.skin = _rung_skin(START) if skin is None else skin  # a fraction of the reach
         self.per_skin = None  # tuned: steps between rebuilds per unit skin (a running mean)
         self._drifted = False  # the last stale list: stale by the particles' motion
+        self._measured = True  # whether the list in use counts (not one that spans a checkpoint)
         self._built_at = 0
         self.cutoff = 0.0
         self.shadow_cutoff = math.inf  # the faces' and segments' lists: the shadow reach at build + the same margin
@@ -189,9 +190,9 @@ class Verlet:
         return True
 
     def built(self, pos, reach, key, shadow=None):
-        if self.tuned and self._drifted:
+        if self.tuned and self._drifted and self._measured:
             self.skin = self._tuned(self.steps - self._built_at)
-        self._drifted, self._built_at = False, self.steps
+        self._drifted, self._measured, self._built_at = False, True, self.steps
         self.cutoff = reach * (1.0 + self.skin)
         self.shadow_cutoff = math.inf if shadow is None else shadow + self.skin * reach
         if len(self.ref) != len(pos):
@@ -209,6 +210,25 @@ class Verlet:
         if abs(best - self.rung) >= 2:
             self.rung = min(max(best, self.rung - 4, RUNGS[0]), self.rung + 4, RUNGS[1])  # at most a factor 2
         return _rung_skin(self.rung)
+
+    def checkpoint(self) -> dict:
+        """What the tuning learned, for a checkpoint. The list in use then is not measured: a
+        run resumed from the checkpoint starts with a list of its own, not measured either, so
+        the two make the same choices after it."""
+        self._measured = False
+        return {"rung": self.rung, "per_skin": self.per_skin} if self.tuned else {}
+
+    def restore(self, saved: dict):
+        """Take up a checkpoint's tuning (``checkpoint``); ValueError if it is not one."""
+        if not self.tuned or not saved:
+            return
+        rung, rate = saved.get("rung"), saved.get("per_skin")
+        if not (type(rung) is int and RUNGS[0] <= rung <= RUNGS[1]) or not (
+                rate is None or type(rate) in (int, float) and math.isfinite(rate) and rate > 0):
+            raise ValueError(f"not a skin tuning: {saved!r:.80}")
+        self.rung, self.per_skin = rung, None if rate is None else float(rate)
+        self.skin = _rung_skin(rung)
+        self._measured = False
 
     def describe(self) -> dict:
         return {"skin": round(self.skin, 4), "skin_tuned": self.tuned, "steps": self.steps, "rebuilds": self.rebuilds, "dangerous_rebuilds": self.dangerous}

@@ -47,7 +47,7 @@ def write_checkpoint(path, sim, extra=None, state=None):
     meta = {"format": FORMAT, "time": s.time, "step": s.step, "frame": s.frame, "next_id": s.next_id,
             "scene_hash": sim.config.text_hash, "scene": sim.config.scene["name"], "ledger": sim.ctx.ledger,
             "controllers": [c.state() if hasattr(c, "state") else None for c in sim.controller_list],
-            "params": sim.param_changes, **(extra or {})}
+            "params": sim.param_changes, "backend": sim.backend.run_state(), **(extra or {})}
     arrays = {f"state/{k}": v for k, v in rows.items()}
     for table, cols in tables.items():
         arrays.update({f"table/{table}/{c}": v for c, v in cols.items()})
@@ -119,6 +119,9 @@ def _meta_problem(meta, controllers):
     params = meta.get("params", {})
     if not isinstance(params, dict) or not all(isinstance(k, str) and isinstance(v, dict) for k, v in params.items()):
         return "its parameter changes are not a mapping of dynamics to parameters"
+    backend = meta.get("backend", {})
+    if not isinstance(backend, dict) or not all(isinstance(v, dict) for v in backend.values()):
+        return "its backend state is not a mapping"
     return None
 
 
@@ -155,6 +158,10 @@ def restore(sim, path):
             except (KeyError, TypeError, ValueError, AttributeError, IndexError):
                 raise InputError(f"{path}: the saved state of controller {i} cannot be read; it cannot be "
                                  f"resumed") from None
+    try:
+        sim.backend.restore_run_state(meta.get("backend", {}))
+    except ValueError as exc:
+        raise InputError(f"{path}: its backend state cannot be read ({exc}); it cannot be resumed") from None
     changes = meta.get("params", {})
     try:
         for dynamic, values in changes.items():
