@@ -10,7 +10,7 @@ def fisxkit_plugins():
                             "order, rebuilt when a particle has moved half the skin; one fused traversal per phase.",
                         params=(Param("skin", "float", None, doc="neighbour-list skin as a fraction of the "
                                       "interaction reach: larger lists, fewer rebuilds (default: tuned at each "
-                                      "rebuild from how long the lists lasted, from 0.1)", min=0, open_min=True, max=2.0),
+                                      "rebuild from how long the lists lasted, from 0.05)", min=0, open_min=True, max=2.0),
                                 Param("precision", "choice", "float64", doc="what the pair kernels read: float64, or "
                                       "float32 (half the memory traffic; sums stay float64)",
                                       choices=("float64", "float32"))),
