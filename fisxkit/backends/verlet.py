@@ -152,6 +152,10 @@ def _rung_skin(k) -> float:
     return 0.1 * 2.0 ** (k / 4)
 
 
+def _nearest_rung(skin) -> int:
+    return round(4.0 * math.log2(skin / 0.1))
+
+
 class Verlet:
     """When to rebuild, and what the rebuilds were: ``rebuilds`` and ``dangerous`` (rebuilds
     where some particle had moved more than the whole margin ``skin * reach`` since the build:
@@ -206,7 +210,7 @@ class Verlet:
         rate = steps / self.skin
         self.per_skin = rate if self.per_skin is None else 0.5 * (self.per_skin + rate)
         a = REBUILD_COST / self.per_skin
-        best = round(4.0 * math.log2((math.sqrt(a * a + 3.0 * a) - a) / 0.3))
+        best = _nearest_rung((math.sqrt(a * a + 3.0 * a) - a) / 3.0)
         if abs(best - self.rung) >= 2:
             self.rung = min(max(best, self.rung - 4, RUNGS[0]), self.rung + 4, RUNGS[1])  # at most a factor 2
         return _rung_skin(self.rung)
