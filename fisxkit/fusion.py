@@ -327,7 +327,7 @@ def generate(plan: Plan, tables) -> str:
     w(0, "from numba import carray, njit, prange")
     w(0, "from fisxkit.backends.scratch import BLOCK as _BLOCK, stack_block as _stack_block")
     w(0, "from fisxkit.backends.chunk_sums import add_chunks as _add_chunks, add_vertex_chunks as _add_vertex_chunks, "
-         "scatter_sorted as _scatter_sorted")
+         "scatter_sorted as _scatter_sorted, set_sorted as _set_sorted")
     w(0)
     w(0)
     w(0, "def _jit(fn):")

@@ -88,21 +88,54 @@ class _Phase:
         self.data = ["rc2"] + self.sorted + self.params + self.shadow  # what every scope call passes on
 
 
+def _earlier(plan, phase):
+    """What the phases before ``phase`` copy into sorted order, and the outputs they write."""
+    copied, written = set(), set()
+    for p in plan.phases:
+        if p == phase:
+            break
+        copied.update(_Phase(plan, p).gathered)
+        written.update(o.name for o in plan.outputs(plan.phases[p]))
+    return copied, written
+
+
+def _fresh(plan, phase, gathered):
+    """What a phase copies into sorted order: what it reads less what an earlier phase of the step
+    copied already and no earlier phase writes (the copies are shared; between phases only the
+    phases' sums reach the state)."""
+    copied, written = _earlier(plan, phase)
+    return [f for f in gathered if f not in copied or f in written]
+
+
 def _phase_source(w, plan, phase):
     ph = _Phase(plan, phase)
-    w(0, f"GATHER_phase{phase} = {tuple(ph.gathered)!r}")
+    fresh = _fresh(plan, phase, ph.gathered)
+    w(0, f"GATHER_phase{phase} = {tuple(fresh)!r}")
     w(0, f"HALF_phase{phase} = {ph.half!r}")
     w(0)
-    w(0, "@njit(parallel=True, cache=True, fastmath=True, error_model='numpy')")
-    w(0, f"def gather_phase{phase}(order, {', '.join(ph.gathered)}, {', '.join(ph.sorted)}):")
-    w(1, "for s in prange(order.shape[0]):")
-    w(2, "o = order[s]")
-    for f in ph.gathered:
+    first = phase == next(iter(plan.phases))
+    if first:  # the first copies also measure the largest move since ``ref`` (the lists' skin check)
+        w(0, "@njit(parallel=True, cache=True, fastmath=True, error_model='numpy')")
+        w(0, f"def gather_phase{phase}({', '.join(['order', 'ref', *fresh, *(f's_{f}' for f in fresh)])}):")
+        w(1, "m = 0.0")
+    else:
+        w(0, f"@njit({'parallel=True, ' if fresh else ''}cache=True, fastmath=True, error_model='numpy')")
+        w(0, f"def gather_phase{phase}({', '.join(['order', *fresh, *(f's_{f}' for f in fresh)])}):")
+    if not fresh:  # an earlier phase copied all it reads
+        w(1, "return")
+    else:
+        w(1, "for s in prange(order.shape[0]):")
+        w(2, "o = order[s]")
+    for f in fresh:
         if plan.fields[f] == ():
             w(2, f"s_{f}[s] = {f}[o]")
         else:
             for k in range(plan.fields[f][0]):
                 w(2, f"s_{f}[s, {k}] = {f}[o, {k}]")
+    if first:
+        w(2, "m = max(m, (position[o, 0] - ref[o, 0]) ** 2 + (position[o, 1] - ref[o, 1]) ** 2 + "
+             "(position[o, 2] - ref[o, 2]) ** 2)")
+        w(1, "return m")
     w(0)
     w(0)
     _scope_source(w, plan, phase, ph, listed=False)
@@ -513,6 +546,7 @@ def _list_driver(w, plan, phase, ph, data, pairs):
     Shadow reactions go to a buffer per chunk over the vertices only. Then the vertex buffers
     are added in chunk order and the sorted sums go to the state's rows."""
     outs = [o.name for o in ph.outputs]
+    written = _earlier(plan, phase)[1]
     so = [f"so_{o}" for o in outs]
     vert = ["vrows"] + [f"chunk_vbuf_{o}" for o in outs] if ph.kinds else []
     bufs = [f"chunk_buf_{o}" for o in outs] if ph.half else []
@@ -550,6 +584,7 @@ def _list_driver(w, plan, phase, ph, data, pairs):
     for o in outs:
         if ph.kinds:
             w(1, f"_add_vertex_chunks(vrows, chunk_vbuf_{o}.reshape((nchunks, vrows.shape[0], -1)), {rows.format('so_' + o)})")
-        w(1, f"_scatter_sorted(n, order, {rows.format('so_' + o)}, {rows.format(o)})")
+        # the first phase to write an output sets it (the backend does not zero it), a later one adds
+        w(1, f"{'_scatter_sorted' if o in written else '_set_sorted'}(n, order, {rows.format('so_' + o)}, {rows.format(o)})")
     w(0)
     w(0)

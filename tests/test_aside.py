@@ -94,7 +94,8 @@ def test_the_shared_sums_are_compiled_aside_for_the_types_the_drivers_pass():
     so = next(iter(b._buffers.values()))
     assert sums["add_chunks"] == (flat(bufs), typeof(so.reshape(-1)))
     assert sums["add_vertex_chunks"] == (typeof(b._vertices["vrows"]), typeof(vbuf.reshape(vbuf.shape[:2] + (-1,))), flat(so))
-    assert sums["scatter_sorted"] == (typeof(sim.state.n), typeof(b.cells.order), flat(so), flat(sim.state.arrays["force"]))
+    assert sums["set_sorted"] == sums["scatter_sorted"] == (typeof(sim.state.n), typeof(b.cells.order), flat(so),
+                                                            flat(sim.state.arrays["force"]))
 
 
 def test_the_fixed_kernels_compiled_first_are_the_ones_the_drivers_call(tmp_path):
@@ -106,11 +107,11 @@ def test_the_fixed_kernels_compiled_first_are_the_ones_the_drivers_call(tmp_path
     code = ("import fisxkit\nfrom fisxkit import aside\naside.Aside.possible = staticmethod(lambda comm: False)\n"
             "sim = fisxkit.load_scene('basin.yaml')\nsim.backend.compile_fixed()\nsim.prepare_kernels()\nk = sim.backend.kernels\n"
             "print({n: len(getattr(k, n).signatures) for n in ('_tri', '_feature', '_normal', '_seg', '_add_chunks', "
-            "'_add_vertex_chunks', '_scatter_sorted')})")
+            "'_add_vertex_chunks', '_scatter_sorted', '_set_sorted')})")
     done = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, env=env, capture_output=True, text=True, timeout=300, check=False)
     assert done.returncode == 0, done.stderr
     assert done.stdout.strip() == str({n: 1 for n in ("_tri", "_feature", "_normal", "_seg", "_add_chunks",
-                                                      "_add_vertex_chunks", "_scatter_sorted")})
+                                                      "_add_vertex_chunks", "_scatter_sorted", "_set_sorted")})
 
 
 def test_the_heavy_child_is_the_driver_of_the_longest_pair_loop_in_either_backend():

@@ -1,4 +1,5 @@
 """The fused, generated kernels against a naive O(N²) NumPy evaluation of each dynamic."""
+import inspect
 import re
 from dataclasses import replace
 
@@ -148,3 +149,79 @@ def test_momentum_conserved_without_external_field():
         sim.step()
     assert np.abs(sim.momentum() - p0).max() <= 1e-10 * scale
     assert np.abs(p0).max() > 1e-3 * scale  # a non-trivial momentum was carried
+
+
+EARLY_PULL = '''
+def reach(range):
+    return range
+
+
+def pair(d, ux, uy, uz, strength, range):
+    f = -strength * (1.0 - d / range)
+    return f * ux, f * uy, f * uz
+'''
+TWO_PHASES = """
+scene: {name: two-phases, seed: 3}
+integrator: {step: fixed, dt: 1.0e-4}
+materials: {m: {radius: 0.05, mass: 0.2}}
+nodes:
+  - {name: blob, kind: block, material: m, size: [0.5, 0.5, 0.5], spacing: 0.09, jitter: 0.02}
+backend: {type: single-scope}
+dynamics:
+%s"""
+
+
+def early_pull(tmp_path, monkeypatch, source=EARLY_PULL, module="early_pull_kernel"):
+    """The installed plugins and 'early-pull', a force in the density phase (phase 0), its kernel
+    ``module`` (a name of its own for each source: Python imports a module once)."""
+    from fisxkit.registry import Registry, registry
+    from fisxkit.spec import FORCE, DynamicSpec, Param, Stage
+    monkeypatch.syspath_prepend(str(tmp_path))
+    (tmp_path / f"{module}.py").write_text(source)
+    spec = DynamicSpec(name="early-pull", form="pair", kernel=module, dist="tests",
+                       params=(Param("strength", "float", 1.0), Param("range", "float", 0.3)),
+                       stages=(Stage(0, "pair", "reach", (FORCE,)),))
+    return Registry([*registry().all(), spec])
+
+
+def test_an_accumulator_two_phases_write_holds_the_sums_of_both(tmp_path, monkeypatch):
+    """The first phase to write an accumulator sets it (it is not zeroed before), a later phase
+    adds to it: a force of a third-party plugin in the density phase (phase 0) with repulsion in
+    phase 1 gives the two forces alone, summed, and a second pass the same again."""
+    from fisxkit.simulation import from_text
+    reg = early_pull(tmp_path, monkeypatch)
+    sims = {}
+    for dynamics in (("repulsion", "early-pull"), ("repulsion",), ("early-pull",)):
+        sim = from_text(TWO_PHASES % "".join(f"  {d}: {{}}\n" for d in dynamics), "two.yaml", reg)
+        sim.forces()
+        first = sim.state.force.copy()
+        sim.forces()
+        assert np.array_equal(sim.state.force, first)
+        sims[dynamics] = sim
+    both, rep, pull = (sim.state.force for sim in sims.values())
+    assert np.abs(rep).max() > 1.0 and np.abs(pull).max() > 1.0
+    assert np.abs(both - (rep + pull)).max() < 1e-12 * np.abs(both).max()
+    source = inspect.getsource(sims["repulsion", "early-pull"].backend.kernels)
+    assert "_set_sorted(n, order, so_force" in source.partition("def phase0(")[2].partition("\n@")[0]
+    assert "_scatter_sorted(n, order, so_force" in source.partition("def phase1(")[2].partition("\n@")[0]
+
+
+def test_a_phase_copies_only_what_no_earlier_phase_copied_or_wrote():
+    """The sorted copies are shared by a step's phases: the force phase of a fluid copies the
+    velocity and the pseudo-density the density phase wrote, not the positions again."""
+    from fisxkit.bench import fluid_box
+    k = fluid_box(4, workload="fluid").backend.kernels
+    assert k.GATHER_phase0 == ("position", "id")
+    assert k.GATHER_phase1 == ("velocity", "radius", "inv_mass", "pseudo_density", "viscosity")
+
+
+def test_a_field_an_earlier_phase_wrote_is_copied_again(tmp_path, monkeypatch):
+    """A phase-0 force that reads the pseudo-density (the last step's: the density phase is
+    summing it) and attraction's force phase, which must read this step's sums."""
+    from fisxkit.simulation import from_text
+    reg = early_pull(tmp_path, monkeypatch, EARLY_PULL.replace("strength, range)", "pseudo_density_i, strength, range)")
+                     .replace("-strength *", "-strength * pseudo_density_i *"), "density_pull_kernel")
+    text = TWO_PHASES % "  early-pull: {}\n  attraction: {range: 0.2, stiffness: 1.0, rest_density: 4.0}\n"
+    k = from_text(text, "two.yaml", reg).backend.kernels
+    assert "pseudo_density" in k.GATHER_phase0 and "pseudo_density" in k.GATHER_phase1
+    assert "position" not in k.GATHER_phase1

@@ -106,6 +106,31 @@ def test_reused_lists_give_the_forces_of_a_fresh_list_every_step():
     assert np.abs(reused.velocities - fresh.velocities).max() < 1e-10
 
 
+def test_the_first_copies_measure_the_move_the_lists_are_checked_by(monkeypatch):
+    """The first phase's sorted copies return the largest squared move since the build, which
+    the list check reads instead of a pass of its own: the same move as that pass, and a run
+    checked by it rebuilds at the same steps, to the bit, as one checked by the pass."""
+    sim = box(12, skin=0.02)
+    for _ in range(30):
+        sim.step()
+    b, s = sim.backend, sim.state
+    measured = b._gather(next(iter(b.plan.phases)), s)
+    assert measured > 0.0
+    assert measured == pytest.approx(float(np.max(np.sum((s.position - b.verlet.ref) ** 2, axis=1))), rel=1e-12)
+
+    def run(fused):
+        if not fused:  # the copies are made, but the check measures the move itself
+            gather = single_scope.SingleScope._gather
+            monkeypatch.setattr(single_scope.SingleScope, "_gather", lambda self, phase, state: (gather(self, phase, state), None)[1])
+        sim = box(12, skin=0.02)
+        for _ in range(60):
+            sim.step()
+        monkeypatch.undo()
+        return sim.backend.describe()["neighbour_lists"]["rebuilds"], sim.positions, sim.velocities
+    (r1, x1, v1), (r2, x2, v2) = run(True), run(False)
+    assert r1 == r2 >= 4 and np.array_equal(x1, x2) and np.array_equal(v1, v2)
+
+
 @pytest.mark.parametrize("n, coloured", [(30, True), (16, False)])  # 16: too few span-long chunks: buffers
 def test_chunks_never_share_rows_and_threads_do_not_change_the_run(monkeypatch, n, coloured):
     if numba.config.NUMBA_NUM_THREADS < 2:

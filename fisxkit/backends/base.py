@@ -4,8 +4,8 @@ A backend decides where and in what order the fused kernels run; it never change
 It is constructed as ``Backend(model, state, params)`` (``params``: the scene's ``backend``
 section, validated) and must provide:
 
-* ``forces(state)``: zero every accumulator (``force`` and the dynamics' outputs), then fill
-  them for the current positions, velocities and fields: the pair phases in order (shadow
+* ``forces(state)``: fill every accumulator (``force`` and the dynamics' outputs) afresh, nothing
+  left of the last step, for the current positions, velocities and fields: the pair phases in order (shadow
   contacts inside them), the bond loops, the body forces;
 * ``advance(state, dt)``: after the integrator, the fields that advance from their rates
   (temperature from heat);

@@ -42,12 +42,24 @@ def scatter_sorted(n, order, so, out):
             so[s, c] = 0.0
 
 
+@njit(parallel=True, cache=True)
+def set_sorted(n, order, so, out):
+    """``out[order[s]] = so[s]`` for the ``n`` sorted rows (the first phase to write ``out``: the
+    backend does not zero it), ``so`` cleared."""
+    for s in prange(n):
+        o = order[s]
+        for c in range(so.shape[1]):
+            out[o, c] = so[s, c]
+            so[s, c] = 0.0
+
+
 # the types every generated driver passes: float64 sums, int32 rows (fisxkit/backends/cells.py);
 # tuples of types, not strings (numba's cache keys an entry on the signature as given)
 _ROWS, _SUMS = types.int32[::1], types.float64[:, ::1]
 SIGNATURES = {"add_chunks": (add_chunks, (_SUMS, types.float64[::1])),
               "add_vertex_chunks": (add_vertex_chunks, (_ROWS, types.float64[:, :, ::1], _SUMS)),
-              "scatter_sorted": (scatter_sorted, (types.int64, _ROWS, _SUMS, _SUMS))}
+              "scatter_sorted": (scatter_sorted, (types.int64, _ROWS, _SUMS, _SUMS)),
+              "set_sorted": (set_sorted, (types.int64, _ROWS, _SUMS, _SUMS))}
 
 
 def compile_all(names=SIGNATURES):

@@ -131,12 +131,15 @@ class MultiScope(SingleScope):
         args = {**tiling.kernel_args(), **tiling.shadow}
         t0 = self.timings.tick("tiles and halos", t0)
         rows, n_ext = tiling.rows, len(fields["id"])
+        copied = {}  # the sorted copies, shared by the phases (a phase copies only what is new to it)
         for phase, terms in self.plan.phases.items():
             gather = getattr(kernels, f"GATHER_phase{phase}")
             arrays = [self.static[f][:n_ext] if f in self.static else fields[f] for f in gather]
             copies = [self._room(f"s_{f}", rows, a.shape[1:], a.dtype) for f, a in zip(gather, arrays)]
-            getattr(kernels, f"gather_phase{phase}")(tiling.src, *arrays, *copies)
-            env = dict(args, rc2=rc * rc, **self.constant_arrays, **{f"s_{f}": a for f, a in zip(gather, copies)})
+            ref = [fields["position"]] if not copied else []  # the first copies' move measure: none here
+            getattr(kernels, f"gather_phase{phase}")(tiling.src, *ref, *arrays, *copies)
+            copied.update((f"s_{f}", a) for f, a in zip(gather, copies))
+            env = dict(args, rc2=rc * rc, **self.constant_arrays, **copied)
             outputs = self.plan.outputs(terms)
             for o in outputs:
                 acc = env[f"own_{o.name}"] = self._room(f"own_{o.name}", rows, tuple(o.shape), np.float64)

@@ -58,6 +58,7 @@ class SingleScope(Backend):
         self.labels = {p: f"pairs, phase {p} ({', '.join([t.bound.spec.name for t in terms] + [model.dynamics[i].spec.name for i in self.plan.shadows.get(p, {}).values()])})"
                        for p, terms in self.plan.phases.items()}
         self.accumulators = sorted({o.name for d in model.dynamics for o in d.spec.all_outputs()} | {"force"})
+        self._set_by_phases = {o.name for terms in self.plan.phases.values() for o in self.plan.outputs(terms)}
         self._bonds = {}  # per bond term: (start, other row, table row), each bond under both ends
         self._shadow = {}  # shadow geometry: vertex tables and vertex -> cells lists
         self._static_geometry = {}  # "tri"/"seg": whether every vertex is fixed
@@ -240,23 +241,28 @@ class SingleScope(Backend):
     def forces(self, state):
         numba.set_num_threads(1 if state.n < SERIAL_BELOW else self.threads)
         t0 = time.perf_counter()
-        for name in self.accumulators:
-            state.arrays[name].fill(0.0)
+        phases = bool(self.plan.phases and state.n)
+        for name in self.accumulators:  # a pair phase's outputs are set by its sums (unless it compiles aside)
+            if not (phases and self.aside is None and name in self._set_by_phases):
+                state.arrays[name].fill(0.0)
         t0 = self.timings.tick("zero accumulators", t0)
-        if self.plan.phases and state.n:
+        if phases:
             t0 = self.pair_phases(state, t0)
         self.bonds_and_bodies(state, t0)
 
     def pair_phases(self, state, t0):
         """Every pair phase, into the state's accumulators; returns the clock after."""
         n = state.n
-        k = self.kernels
         rc = self.reach(state)
         sh = self.shadow_reach(state) if self._shadow else None
         listed = sh if self._listed else None
-        rebuilt = self.verlet.stale(state.position, rc, state.generation, listed)
-        if rebuilt:
+        first = next(iter(self.plan.phases))
+        # the first phase's copies measure the largest move since the lists' build (on rows that changed, there is none)
+        copied = self.verlet.current(state.generation, n)
+        move2 = self._gather(first, state) if copied else None
+        if self.verlet.stale(state.position, rc, state.generation, listed, move2):
             self._rebuild(state, rc, listed)
+            copied = False
             t0 = self.timings.tick("neighbour lists (rebuilds)", t0)
         # a particle is within (cutoff - rc) / 2 of where it was sorted, a vertex within as much of
         # where it was at the rebuild: boxes grown by the whole margin hold what the rows' lists need
@@ -269,18 +275,27 @@ class SingleScope(Backend):
                     **{f"chunk_buf_{name}": buf for name, buf in self._chunk_bufs.items()},
                     **{name: state.arrays[name] for name in self.accumulators}, **self._slists)
         for phase, terms in self.plan.phases.items():
-            gather = getattr(k, f"GATHER_phase{phase}")
-            copy = getattr(k, f"gather_phase{phase}")
-            args = [c.order, *(self.static[f][:n] if f in self.static else state.arrays[f] for f in gather),
-                    *(self._sorted[f] for f in gather)]
-            if self.aside is None or not self.aside.take(copy, args):
-                copy(*args)
+            if not (phase == first and copied):
+                self._gather(phase, state)
             nl = self.lists[self.plan.half(phase)]
             env = dict(base, chunk=self.chunks.get(phase, self.chunk), nb_start=nl.start, nb_end=nl.end, nb_items=nl.items,
-                       **{f"s_{f}": self._sorted[f] for f in gather})
+                       **{f"s_{f}": a for f, a in self._sorted.items()})
             self._call(f"phase{phase}", env, terms)
             t0 = self.timings.tick(self.labels[phase], t0)
         return t0
+
+    def _gather(self, phase, state):
+        """The sorted copies ``phase`` is the first to read; the first phase's also return the
+        largest squared move since the lists' build (None while they compile aside)."""
+        n = state.n
+        gather = getattr(self.kernels, f"GATHER_phase{phase}")
+        copy = getattr(self.kernels, f"gather_phase{phase}")
+        ref = [self.verlet.ref] if phase == next(iter(self.plan.phases)) else []
+        args = [self.cells.order, *ref, *(self.static[f][:n] if f in self.static else state.arrays[f] for f in gather),
+                *(self._sorted[f] for f in gather)]
+        if self.aside is not None and self.aside.take(copy, args):
+            return None
+        return copy(*args)
 
     def _rebuild(self, state, rc, shadow):
         """Sort into cells of edge reach + skin, build the lists, cut the rows into chunks at
@@ -396,7 +411,7 @@ class SingleScope(Backend):
         the shadow geometry's scalar functions that numba caches, then the shared sums the
         drivers call."""
         self._compile_geometry()
-        sums = ["scatter_sorted"]  # every driver; the chunks' buffers in a half list's, the vertices' with shadows
+        sums = ["set_sorted", "scatter_sorted"]  # every driver; the chunks' buffers in a half list's, the vertices' with shadows
         if any(map(self.plan.half, self.plan.phases)):
             sums.append("add_chunks")
         if self.kinds:

@@ -176,15 +176,20 @@ class Verlet:
         self.key = None
         self.rebuilds = self.dangerous = self.steps = 0
 
-    def stale(self, pos, reach, key, shadow=None) -> bool:
+    def current(self, key, n) -> bool:
+        """Whether the lists were built on these rows (``key``: the state's generation)."""
+        return key == self.key and n == len(self.ref)
+
+    def stale(self, pos, reach, key, shadow=None, move2=None) -> bool:
         """Whether the lists must be rebuilt for positions ``pos``, ``reach`` and (where faces
         or segments are listed) the shadow reach ``shadow``, on rows of ``key`` (the state's
         generation). A particle and a face's vertices each moved at most ``move``: their
-        distance changed by at most ``2 move``."""
+        distance changed by at most ``2 move``. ``move2``: the largest squared move since the
+        build (``ref``), where the caller measured it (single-scope: with its sorted copies)."""
         self.steps += 1
-        if key != self.key or len(pos) != len(self.ref):
+        if not self.current(key, len(pos)):
             return True
-        move = float(np.sqrt(_largest_move2(pos, self.ref)))
+        move = math.sqrt(_largest_move2(pos, self.ref) if move2 is None else move2)
         room = self.cutoff - reach if shadow is None else min(self.cutoff - reach, self.shadow_cutoff - shadow)
         if 2.0 * move <= room:
             return False
