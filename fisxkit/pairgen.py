@@ -99,6 +99,19 @@ def _earlier(plan, phase):
     return copied, written
 
 
+def unzeroed_outputs(plan) -> set:
+    """The accumulators a pair phase sets that no phase reads before: the backend need not zero
+    them (one read at or before its first writing phase must see 0, as if zeroed)."""
+    read, written, unzeroed = set(), set(), set()
+    for phase, terms in plan.phases.items():
+        read.update(_Phase(plan, phase).gathered)
+        for o in plan.outputs(terms):
+            if o.name not in written and o.name not in read:
+                unzeroed.add(o.name)
+            written.add(o.name)
+    return unzeroed
+
+
 def _fresh(plan, phase, gathered):
     """What a phase copies into sorted order: what it reads less what an earlier phase of the step
     copied already and no earlier phase writes (the copies are shared; between phases only the

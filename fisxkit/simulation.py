@@ -279,7 +279,7 @@ class Simulation:
             finally:
                 self.backend.aside = None
                 elsewhere = aside.finish()
-        for _ in range(2):  # the second pass reuses what the first built (the lists' skin check compiles then)
+        for _ in range(2):  # the second pass reuses what the first built
             self.backend.forces(self.state)
         integrate.compile_for(self.state, self.verlet)
         self.timings.clear()  # those passes timed compilation, not a step

@@ -215,13 +215,20 @@ def test_a_phase_copies_only_what_no_earlier_phase_copied_or_wrote():
     assert k.GATHER_phase1 == ("velocity", "radius", "inv_mass", "pseudo_density", "viscosity")
 
 
-def test_a_field_an_earlier_phase_wrote_is_copied_again(tmp_path, monkeypatch):
-    """A phase-0 force that reads the pseudo-density (the last step's: the density phase is
-    summing it) and attraction's force phase, which must read this step's sums."""
+def test_an_accumulator_read_before_it_is_summed_reads_zero(tmp_path, monkeypatch):
+    """A phase-0 force that reads the pseudo-density while the density phase sums it reads 0
+    (the accumulator is zeroed first, as before every pass), whatever passes came before; the
+    force phase copies this pass's sums again."""
     from fisxkit.simulation import from_text
     reg = early_pull(tmp_path, monkeypatch, EARLY_PULL.replace("strength, range)", "pseudo_density_i, strength, range)")
-                     .replace("-strength *", "-strength * pseudo_density_i *"), "density_pull_kernel")
+                     .replace("-strength *", "-strength * (1.0 + pseudo_density_i) *"), "density_pull_kernel")
     text = TWO_PHASES % "  early-pull: {}\n  attraction: {range: 0.2, stiffness: 1.0, rest_density: 4.0}\n"
-    k = from_text(text, "two.yaml", reg).backend.kernels
+    sim = from_text(text, "two.yaml", reg)
+    k = sim.backend.kernels
     assert "pseudo_density" in k.GATHER_phase0 and "pseudo_density" in k.GATHER_phase1
     assert "position" not in k.GATHER_phase1
+    sim.forces()
+    first = sim.state.force.copy()
+    assert np.abs(sim.state.arrays["pseudo_density"]).max() > 1.0
+    sim.forces()
+    assert np.array_equal(sim.state.force, first)

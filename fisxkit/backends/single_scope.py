@@ -13,7 +13,7 @@ import numpy as np
 from .. import fusion
 from ..cache import cached_on_disk
 from ..comm import local_ranks
-from ..pairgen import SCALAR_GEOMETRY
+from ..pairgen import SCALAR_GEOMETRY, unzeroed_outputs
 from ..state import PARTICLE_COLUMNS
 from ..timing import Timings
 from . import chunk_sums
@@ -58,7 +58,7 @@ class SingleScope(Backend):
         self.labels = {p: f"pairs, phase {p} ({', '.join([t.bound.spec.name for t in terms] + [model.dynamics[i].spec.name for i in self.plan.shadows.get(p, {}).values()])})"
                        for p, terms in self.plan.phases.items()}
         self.accumulators = sorted({o.name for d in model.dynamics for o in d.spec.all_outputs()} | {"force"})
-        self._set_by_phases = {o.name for terms in self.plan.phases.values() for o in self.plan.outputs(terms)}
+        self._set_by_phases = unzeroed_outputs(self.plan)
         self._bonds = {}  # per bond term: (start, other row, table row), each bond under both ends
         self._shadow = {}  # shadow geometry: vertex tables and vertex -> cells lists
         self._static_geometry = {}  # "tri"/"seg": whether every vertex is fixed
@@ -242,7 +242,7 @@ class SingleScope(Backend):
         numba.set_num_threads(1 if state.n < SERIAL_BELOW else self.threads)
         t0 = time.perf_counter()
         phases = bool(self.plan.phases and state.n)
-        for name in self.accumulators:  # a pair phase's outputs are set by its sums (unless it compiles aside)
+        for name in self.accumulators:  # what a pair phase sets before any reads it is not zeroed (unless it compiles aside)
             if not (phases and self.aside is None and name in self._set_by_phases):
                 state.arrays[name].fill(0.0)
         t0 = self.timings.tick("zero accumulators", t0)
