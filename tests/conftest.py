@@ -27,6 +27,18 @@ dynamics: {gravity: {}}
 """
 
 
+# a third-party pair law's kernel module: a linear pull within its range
+PULL = '''
+def reach(range):
+    return range
+
+
+def pair(d, ux, uy, uz, strength, range):
+    f = -strength * (1.0 - d / range)
+    return f * ux, f * uy, f * uz
+'''
+
+
 # every kind of dynamic at once (fluid, heat, faces, cylinders and their pairs, binders, an
 # emitter and a sink): the decomposition tests run it on every backend and rank count
 def bundled(name, *changes):

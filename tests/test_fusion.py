@@ -6,7 +6,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from conftest import scene
+from conftest import PULL, scene
 
 CLOUD = """
     scene: {name: cloud, seed: 7}
@@ -151,15 +151,6 @@ def test_momentum_conserved_without_external_field():
     assert np.abs(p0).max() > 1e-3 * scale  # a non-trivial momentum was carried
 
 
-EARLY_PULL = '''
-def reach(range):
-    return range
-
-
-def pair(d, ux, uy, uz, strength, range):
-    f = -strength * (1.0 - d / range)
-    return f * ux, f * uy, f * uz
-'''
 TWO_PHASES = """
 scene: {name: two-phases, seed: 3}
 integrator: {step: fixed, dt: 1.0e-4}
@@ -171,7 +162,7 @@ dynamics:
 %s"""
 
 
-def early_pull(tmp_path, monkeypatch, source=EARLY_PULL, module="early_pull_kernel"):
+def early_pull(tmp_path, monkeypatch, source=PULL, module="early_pull_kernel"):
     """The installed plugins and 'early-pull', a force in the density phase (phase 0), its kernel
     ``module`` (a name of its own for each source: Python imports a module once)."""
     from fisxkit.registry import Registry, registry
@@ -220,7 +211,7 @@ def test_an_accumulator_read_before_it_is_summed_reads_zero(tmp_path, monkeypatc
     (the accumulator is zeroed first, as before every pass), whatever passes came before; the
     force phase copies this pass's sums again."""
     from fisxkit.simulation import from_text
-    reg = early_pull(tmp_path, monkeypatch, EARLY_PULL.replace("strength, range)", "pseudo_density_i, strength, range)")
+    reg = early_pull(tmp_path, monkeypatch, PULL.replace("strength, range)", "pseudo_density_i, strength, range)")
                      .replace("-strength *", "-strength * (1.0 + pseudo_density_i) *"), "density_pull_kernel")
     text = TWO_PHASES % "  early-pull: {}\n  attraction: {range: 0.2, stiffness: 1.0, rest_density: 4.0}\n"
     sim = from_text(text, "two.yaml", reg)

@@ -9,6 +9,7 @@ from dataclasses import replace
 
 import pytest
 
+from conftest import PULL
 from fisxkit.contracts import check
 from fisxkit.errors import PluginError
 from fisxkit.registry import Registry, registry
@@ -24,15 +25,6 @@ from fisxkit.spec import DynamicSpec, Param
 def fisxkit_plugins():
     return [DynamicSpec(name="pull", form="pair", phase=1, kernel="{kernel}",
                         params=(Param("strength", "float", 1.0, "N"), Param("range", "float", 0.3, "m")))]
-'''
-PULL = '''
-def reach(range):
-    return range
-
-
-def pair(d, ux, uy, uz, strength, range):
-    f = -strength * (1.0 - d / range)
-    return f * ux, f * uy, f * uz
 '''
 SCENE = """\
 scene: {name: two}
