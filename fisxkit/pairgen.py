@@ -206,9 +206,15 @@ def _scope_source(w, plan, phase, ph, listed):
         w(1, "ffeat = np.empty(m, np.int64)")
         w(1, "fkey = np.empty(m, np.int64)")
     staged = ph.half  # the partners' shares go through stack blocks (fisxkit/backends/scratch.py)
+    # a cell traversal reaches about six times the pairs within the cutoff: where the pair body
+    # reads more than the positions, the rows within it are picked out first (measured: a force
+    # phase twice as fast, a density phase, which reads the positions only, a fifth slower)
+    compact = staged and not listed and bool(set(ph.gathered) - {"position", "id", "node", "geom_node"})
     stage = [f"t_{o.name}{comp}" for o in ph.outputs for comp in components(o.shape)] if staged else []
     for name in stage:
         w(1, f"{name} = carray(_stack_block(), _BLOCK)")
+    if compact:
+        w(1, "rows_ = carray(_stack_rows(), _BLOCK)")
     w(1, "for i in range(i0, i1):")
     d = 2
     w(d, "xi = s_position[i, 0]")
@@ -247,11 +253,25 @@ def _scope_source(w, plan, phase, ph, listed):
             w(d + 1, "if t == 0:")
             w(d + 2, "j0 = i + 1")
         lo, hi, at, depth = "j0", "cell_hi[q]", "{}", d + 1
-    if staged:  # a block of partners computed into the stack (this loop vectorises), then scattered
+    if compact:  # a cell's rows within the cutoff first
+        at = "rows_[{}]"
+        w(depth, f"for b_ in range({lo}, {hi}, _BLOCK):")
+        w(depth + 1, "m_ = 0")
+        w(depth + 1, f"for j in range(b_, min(b_ + _BLOCK, {hi})):")
+        w(depth + 2, "ex = xi - s_position[j, 0]")
+        w(depth + 2, "ey = yi - s_position[j, 1]")
+        w(depth + 2, "ez = zi - s_position[j, 2]")
+        w(depth + 2, "rows_[m_] = j")
+        w(depth + 2, "m_ += 1 if ex * ex + ey * ey + ez * ez < rc2 else 0")
+        w(depth + 1, "for q_ in range(m_):")
+        w(depth + 2, "j = rows_[q_]")
+        dd = depth + 2
+    elif staged:  # a block of partners computed into the stack (this loop vectorises), then scattered
+        at = at.format("b_ + {}")
         w(depth, f"for b_ in range({lo}, {hi}, _BLOCK):")
         w(depth + 1, f"m_ = min(_BLOCK, {hi} - b_)")
         w(depth + 1, "for q_ in range(m_):")
-        w(depth + 2, f"j = {at.format('b_ + q_')}")
+        w(depth + 2, f"j = {at.format('q_')}")
         dd = depth + 2
     else:
         w(depth, f"for e_ in range({lo}, {hi}):")
@@ -288,7 +308,7 @@ def _scope_source(w, plan, phase, ph, listed):
                 w(dd, f"t_{o.name}{comp}[q_] = p_{o.name}{comp}")
     if staged:
         w(depth + 1, "for q_ in range(m_):")
-        w(depth + 2, f"j = {at.format('b_ + q_')}")
+        w(depth + 2, f"j = {at.format('q_')}")
         for o in ph.outputs:
             sign = "-=" if o.reaction == "opposite" else "+="
             for comp in components(o.shape):

@@ -223,3 +223,14 @@ def test_an_accumulator_read_before_it_is_summed_reads_zero(tmp_path, monkeypatc
     assert np.abs(sim.state.arrays["pseudo_density"]).max() > 1.0
     sim.forces()
     assert np.array_equal(sim.state.force, first)
+
+
+def test_a_cell_traversal_picks_out_the_rows_within_the_cutoff_where_its_body_reads_more_than_positions():
+    """multi-scope's stencil reaches about six times the pairs within the cutoff: the force
+    phase (velocities, radii, masses) computes only those, the density phase (positions alone)
+    every row of the cell."""
+    from fisxkit.bench import fluid_box
+    source = inspect.getsource(fluid_box(4, workload="fluid").backend.kernels)
+    scope = {p: source.partition(f"def _scope_phase{p}(")[2].partition("\n@")[0] for p in (0, 1)}
+    assert "rows_[m_] = j" in scope[1] and "j = rows_[q_]" in scope[1]
+    assert "rows_" not in scope[0]

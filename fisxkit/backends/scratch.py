@@ -23,3 +23,13 @@ def stack_block(typingctx):
         return cgutils.alloca_once(builder, context.get_value_type(types.float64),
                                    size=context.get_constant(types.intp, BLOCK))
     return types.CPointer(types.float64)(), codegen
+
+
+@intrinsic
+def stack_rows(typingctx):
+    """As ``stack_block``, ``BLOCK`` uninitialised int64: a cell traversal's rows within the
+    cutoff, compacted before the block's pairs are computed."""
+    def codegen(context, builder, signature, args):
+        return cgutils.alloca_once(builder, context.get_value_type(types.int64),
+                                   size=context.get_constant(types.intp, BLOCK))
+    return types.CPointer(types.int64)(), codegen
