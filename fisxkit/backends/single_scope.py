@@ -58,7 +58,7 @@ class SingleScope(Backend):
         self.labels = {p: f"pairs, phase {p} ({', '.join([t.bound.spec.name for t in terms] + [model.dynamics[i].spec.name for i in self.plan.shadows.get(p, {}).values()])})"
                        for p, terms in self.plan.phases.items()}
         self.accumulators = sorted({o.name for d in model.dynamics for o in d.spec.all_outputs()} | {"force"})
-        self._set_by_phases = unzeroed_outputs(self.plan)
+        self._unzeroed = unzeroed_outputs(self.plan)
         self._bonds = {}  # per bond term: (start, other row, table row), each bond under both ends
         self._shadow = {}  # shadow geometry: vertex tables and vertex -> cells lists
         self._static_geometry = {}  # "tri"/"seg": whether every vertex is fixed
@@ -243,7 +243,7 @@ class SingleScope(Backend):
         t0 = time.perf_counter()
         phases = bool(self.plan.phases and state.n)
         for name in self.accumulators:  # what a pair phase sets before any reads it is not zeroed (unless it compiles aside)
-            if not (phases and self.aside is None and name in self._set_by_phases):
+            if not (phases and self.aside is None and name in self._unzeroed):
                 state.arrays[name].fill(0.0)
         t0 = self.timings.tick("zero accumulators", t0)
         if phases:
