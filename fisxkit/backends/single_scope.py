@@ -59,6 +59,7 @@ class SingleScope(Backend):
                        for p, terms in self.plan.phases.items()}
         self.accumulators = sorted({o.name for d in model.dynamics for o in d.spec.all_outputs()} | {"force"})
         self._unzeroed = unzeroed_outputs(self.plan)
+        self._first = next(iter(self.plan.phases), None)  # its sorted copies also make the lists' check
         self._bonds = {}  # per bond term: (start, other row, table row), each bond under both ends
         self._shadow = {}  # shadow geometry: vertex tables and vertex -> cells lists
         self._static_geometry = {}  # "tri"/"seg": whether every vertex is fixed
@@ -256,7 +257,7 @@ class SingleScope(Backend):
         rc = self.reach(state)
         sh = self.shadow_reach(state) if self._shadow else None
         listed = sh if self._listed else None
-        first = next(iter(self.plan.phases))
+        first = self._first
         # the first phase's copies measure the largest move since the lists' build (on rows that changed, there is none)
         copied = self.verlet.current(state.generation, n)
         move2 = self._gather(first, state) if copied else None
@@ -273,13 +274,13 @@ class SingleScope(Backend):
                     nx=c.dims[0], ny=c.dims[1], nz=c.dims[2], rc2=rc * rc, **self.constant_arrays, **shadow,
                     **self._vertices, **{f"so_{name}": buf for name, buf in self._buffers.items()},
                     **{f"chunk_buf_{name}": buf for name, buf in self._chunk_bufs.items()},
-                    **{name: state.arrays[name] for name in self.accumulators}, **self._slists)
+                    **{name: state.arrays[name] for name in self.accumulators}, **self._slists,
+                    **{f"s_{f}": a for f, a in self._sorted.items()})
         for phase, terms in self.plan.phases.items():
             if not (phase == first and copied):
                 self._gather(phase, state)
             nl = self.lists[self.plan.half(phase)]
-            env = dict(base, chunk=self.chunks.get(phase, self.chunk), nb_start=nl.start, nb_end=nl.end, nb_items=nl.items,
-                       **{f"s_{f}": a for f, a in self._sorted.items()})
+            env = dict(base, chunk=self.chunks.get(phase, self.chunk), nb_start=nl.start, nb_end=nl.end, nb_items=nl.items)
             self._call(f"phase{phase}", env, terms)
             t0 = self.timings.tick(self.labels[phase], t0)
         return t0
@@ -290,7 +291,7 @@ class SingleScope(Backend):
         n = state.n
         gather = getattr(self.kernels, f"GATHER_phase{phase}")
         copy = getattr(self.kernels, f"gather_phase{phase}")
-        ref = [self.verlet.ref] if phase == next(iter(self.plan.phases)) else []
+        ref = [self.verlet.ref] if phase == self._first else []
         args = [self.cells.order, *ref, *(self.static[f][:n] if f in self.static else state.arrays[f] for f in gather),
                 *(self._sorted[f] for f in gather)]
         if self.aside is not None and self.aside.take(copy, args):
