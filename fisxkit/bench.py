@@ -11,7 +11,14 @@ semi-implicit Euler with dt = 1e-3. Workloads:
 * ``fluid-container``: ``fluid`` held by a closed box of about 2,000 fixed faces (the face
   contacts run inside the force traversal) instead of the walls controller;
 * ``binders``: the lattice as one soft solid: repulsion, binders to the lattice neighbours and
-  diagonals (bond loops), gravity, walls.
+  diagonals (bond loops), gravity, walls;
+* ``cylinders``: fluid-box with a rack of fixed rods through it: rods of radius 0.25 along x
+  at every fourth lattice plane in y and z (between two layers), each a chain of segments about
+  3.6 long (fluid-box's dynamics meet them through the ``cylinder`` shadows; 144 rods of 12 segments at
+  N = 125,000);
+* ``flood``: the bundled ``flood`` scene (9,072 fluid particles, a terrain of 3,200 faces in a
+  tray, two phases), timed after 1,000 steps (0.5 s: the water has reached the terrain); its N is
+  the scene's whatever ``n`` says, and its hand-written loop runs the fluid-box of the nearest n³.
 
 Every figure is measured beside the hand-written loop of ``fisxkit/yardstick.py`` on the same
 lattice, passes alternated, best of each: the ratio is what the regression gate compares
@@ -54,7 +61,10 @@ WORKLOADS = {
                 "  repulsion: {stiffness: 100.0, restitution: 0.5}\n"
                 "  binders: {}"),
 }
+WORKLOADS["cylinders"] = (WORKLOADS["fluid-box"][0] + "\n  rod: {radius: 0.25, mass: 1.0}",
+                          WORKLOADS["fluid-box"][1] + "\n  cylinder: {}")
 BINDERS = "    binders: {connect: lattice, stiffness: 50.0, damping: 0.2}\n"
+FLOOD_WARMUP = 1000  # steps before flood's timed passes: 0.5 s, the water on the terrain
 GATE = 0.85  # --compare fails below this fraction of the baseline's ratio
 
 
@@ -74,7 +84,8 @@ def box_yaml(n: int, workload: str = "fluid-box", threads: int = 0, backend: str
 """
         walls, wall_material, dynamics = "", "\n  wall: {radius: 0.5, mass: 1.0, viscosity: 0.5}", dynamics + "\n  face: {}"
     else:
-        bounds, wall_material = "", ""
+        bounds = rack(n) if workload == "cylinders" else ""
+        wall_material = ""
         walls = f"controllers:\n  - {{type: walls, min: [0, 0, 0], max: [{side}, {side}, {side}]}}"
     return f"""
 scene: {{name: {workload}-{n}, seed: 12345}}
@@ -100,17 +111,53 @@ nodes:
 """
 
 
+def rack(n: int) -> str:
+    """The ``cylinders`` workload's node: fixed rods along x at y, z = 3.6 k (k = 1, 2, ...
+    inside the box), each cut into segments of about 3.6."""
+    side, pitch = n * SPACING, 4 * SPACING
+    across = pitch * np.arange(1, int(np.ceil(side / pitch)))
+    along = np.linspace(0.0, side, max(1, round(side / pitch)) + 1)
+    points, segments = [], []
+    for y in across:
+        for z in across:
+            first = len(points)
+            points += [[round(float(x), 6), round(float(y), 6), round(float(z), 6)] for x in along]
+            segments += [[first + i, first + i + 1] for i in range(len(along) - 1)]
+    return f"""  - name: rack
+    kind: particles
+    material: rod
+    fixed: true
+    points: {points}
+    cylinders: {segments}
+"""
+
+
 def fluid_box(n: int, threads: int = 0, workload: str = "fluid-box", backend: str = "single-scope",
               precision: str = "float64"):
+    """The workload's simulation (``flood``: the bundled scene on this backend; n unused)."""
     from .simulation import from_text
+    if workload == "flood":
+        return from_text(flood_yaml(threads, backend, precision), "<flood>")
     return from_text(box_yaml(n, workload, threads, backend, precision), f"<{workload} n={n}>")
 
 
-def mean_neighbours(pos, h=2.0) -> float:
-    """Mean number of other particles within h (grid hash, exact)."""
+def flood_yaml(threads: int = 0, backend: str = "single-scope", precision: str = "float64") -> str:
+    import yaml
+
+    from .bundled import scenes
+    data = yaml.safe_load(scenes()["flood"].read_text(encoding="utf-8"))
+    data["backend"] = {"type": backend, "threads": threads, **({"precision": precision} if precision == "float32" else {})}
+    return yaml.safe_dump(data, sort_keys=False)
+
+
+def mean_neighbours(sim) -> float:
+    """Mean number of other free particles within four radii of a free particle (fluid-box's
+    h = 2.0; grid hash, exact)."""
     from fisxkit_plugins.kernels.binders import pairs_within
-    a, _ = pairs_within(pos, h)
-    return 2.0 * len(a) / len(pos)
+    free = ~sim.state.fixed
+    pos = sim.positions[free]
+    a, _ = pairs_within(pos, 4.0 * float(np.median(sim.state.radius[free])))
+    return 2.0 * len(a) / max(len(pos), 1)
 
 
 def footprint(sim) -> int:
@@ -146,14 +193,17 @@ def _timed(step, steps):
 def measure(n: int, steps: int = 200, threads: int = 0, repeat: int = 2, warmup: int = 10,
             workload: str = "fluid-box", backend: str = "single-scope", reference: bool = True,
             precision: str = "float64") -> dict:
-    """fisxkit on a workload of n³ particles and (``reference``) the hand-written loop on the
-    fluid-box lattice of the same n, passes alternated; the best pass of each counts."""
+    """fisxkit on a workload of n³ particles (flood: the scene's) and (``reference``) the
+    hand-written loop on the fluid-box lattice of the same n, passes alternated; the best pass of
+    each counts."""
     sim = fluid_box(n, threads, workload, backend, precision)
-    neighbours = mean_neighbours(sim.positions)  # before the first step: every process holds the whole box
+    neighbours = mean_neighbours(sim)  # before the first step: every process holds the whole box
+    if workload == "flood":
+        n, warmup = round(sim.comm.sum(sim.state.n) ** (1 / 3)), max(warmup, FLOOD_WARMUP)
     hand = yardstick.Yardstick(n) if reference else None
-    for _ in range(warmup):
+    for k in range(warmup):
         sim.step()
-        if hand is not None:
+        if hand is not None and k < 10:  # flood's longer warm-up would let the hand loop's box settle
             hand.step()
     sim.timings.clear()
     best, best_hand = float("inf"), float("inf")
@@ -259,7 +309,7 @@ def main(args) -> int:
         say(f"workload {workload}, backend {args.backend}, {args.precision}")
         say(f"{'N':>8} {'threads':>7} {'Mpart-steps/s':>14} {'hand loop':>10} {'ratio':>6} {'neighbours':>10} "
             f"{'B/particle':>10}")
-        for n in args.n:
+        for n in args.n[:1] if workload == "flood" else args.n:  # flood: the scene's N
             r = measure(n, args.steps, args.threads, args.repeat, workload=workload, backend=args.backend,
                         precision=args.precision,
                         reference=world().size == 1)  # under mpiexec the ranks share the cores: no hand loop beside

@@ -265,10 +265,11 @@ def parser():
     b.add_argument("--precision", default="float64", choices=["float64", "float32"],
                    help="what the pair kernels read (single-scope's `precision`); sums and state stay float64")
     b.add_argument("--workload", nargs="+", default=["fluid-box"],
-                   choices=["fluid-box", "fluid", "fluid-thermal", "fluid-container", "binders"],
+                   choices=["fluid-box", "fluid", "fluid-thermal", "fluid-container", "binders", "cylinders", "flood"],
                    help="fluid-box: the yardstick; fluid: repulsion + attraction + viscosity (two phases); "
                         "fluid-thermal: fluid plus thermal; fluid-container: fluid in a box of about 2,000 faces; "
-                        "binders: the lattice as a solid of binders")
+                        "binders: the lattice as a solid of binders; cylinders: fluid-box through a rack of "
+                        "fixed rods; flood: the bundled flood scene (its own N, timed after 1,000 steps)")
     b.add_argument("--start", action="store_true", help="also time the first step from a cold and a warm kernel cache")
     b.add_argument("--compare", metavar="BASELINE", help="exit 1 if a ratio to the hand-written loop falls below "
                    "0.85 of the baseline's (a file from --save)")

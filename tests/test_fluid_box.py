@@ -4,12 +4,13 @@ import numpy as np
 
 from fisxkit import yardstick
 from fisxkit.bench import fluid_box, mean_neighbours
+from fisxkit.simulation import from_text
 
 
 def test_fluid_box_matches_reference_after_50_steps():
     sim = fluid_box(20)
     assert sim.state.n == 8000
-    assert abs(mean_neighbours(sim.positions) - 35.8) < 1.0
+    assert abs(mean_neighbours(sim) - 35.8) < 1.0
     for _ in range(50):
         sim.step()
     assert abs(sim.kinetic_energy() / sim.state.n - 0.256735) < 5e-6
@@ -25,3 +26,38 @@ def test_the_hand_written_loop_computes_the_same_workload():
     assert abs(hand.kinetic_energy() / hand.n - 0.256735) < 5e-6
     np.testing.assert_allclose(hand.pos.mean(axis=0), [8.999583, 8.999639, 8.987557], atol=5e-6)
     assert abs(hand.kinetic_energy() / sim.kinetic_energy() - 1) < 1e-12  # the same physics to round-off
+
+
+def test_the_cylinders_workload_holds_the_fluid_off_its_rods():
+    """The rack: rods along x at every fourth lattice plane in y and z (between two layers of the
+    lattice), segments of 3.6; the cylinder shadows keep the fluid out of the rods' contact
+    distance (0.5 + 0.25), which it flows into without them."""
+    from fisxkit.bench import SPACING, box_yaml, rack
+    assert rack(20).count("[") - 2 == 16 * 6 + 16 * 5  # 16 rods of 6 points and 5 segments
+    closest = {}
+    for rods in (True, False):
+        text = box_yaml(8, "cylinders")
+        sim = from_text(text if rods else text.replace("\n  cylinder: {}", ""), "<cylinders>")
+        fixed = sim.state.fixed
+        assert fixed.sum() == 3 and np.allclose(sim.positions[fixed], [[0, 3.6, 3.6], [3.6, 3.6, 3.6], [7.2, 3.6, 3.6]])
+        assert np.allclose(sim.positions[~fixed][:, 1:] % SPACING, SPACING / 2, atol=0.051)  # the lattice between them
+        gap = []
+        for _ in range(300):
+            sim.step()
+            p = sim.positions[~fixed]
+            gap.append(np.hypot(p[:, 1] - 3.6, p[:, 2] - 3.6).min())
+        closest[rods] = min(gap)
+        if rods:
+            assert np.array_equal(sim.positions[fixed][:, 0], [0, 3.6, 7.2])  # the rack stays put
+    assert closest[True] > 0.5 and closest[False] < 0.45, closest
+
+
+def test_the_flood_workload_is_the_bundled_scene_on_the_backend_asked_for():
+    import yaml
+
+    from fisxkit.bench import flood_yaml
+    from fisxkit.bundled import scenes
+    shipped = yaml.safe_load(scenes()["flood"].read_text())
+    ours = yaml.safe_load(flood_yaml(threads=1, backend="multi-scope", precision="float32"))
+    assert ours.pop("backend") == {"type": "multi-scope", "threads": 1, "precision": "float32"}
+    assert ours == shipped
