@@ -19,7 +19,7 @@ CASES = [(w, n) for n in (20, 50) for w in ("fluid-box", "fluid", "fluid-thermal
                                             "cylinders")] + [("fluid-box", 100), ("fluid", 100), ("flood", 0)]
 
 
-@pytest.mark.parametrize("workload,n", CASES, ids=[f"{w}-{n}" for w, n in CASES])
+@pytest.mark.parametrize("workload,n", CASES, ids=[w if w == "flood" else f"{w}-{n}" for w, n in CASES])
 def test_throughput(benchmark, workload, n):
     held = {}
 

@@ -3,8 +3,9 @@ workload over the hand-written loop's (fisxkit/yardstick.py), measured in this r
 passes alternated, must stay at or above 0.85 of the ratio in baseline.json (written by
 ``fisxkit bench --save``). Ratios, not times: a shared machine changes both sides alike.
 
-Full form: ``fisxkit bench --n 20 50 100 --workload fluid-box fluid fluid-thermal
-fluid-container binders --compare tests/benchmarks/baseline.json`` (docs/performance.md).
+Full form (every workload the baseline holds): ``fisxkit bench --n 20 --steps 40 --repeat 7
+--workload fluid-box fluid fluid-thermal fluid-container binders cylinders flood --compare
+tests/benchmarks/baseline.json`` (docs/performance.md).
 """
 import os
 from pathlib import Path
