@@ -275,6 +275,18 @@ def read_baseline(path) -> dict:
     return data
 
 
+def markdown(results) -> str:
+    """The results as the rows of docs/performance.md's table (its header first)."""
+    rows = ["| workload | N | fisxkit M particle-steps/s | hand-written loop | ratio | neighbours | bytes a particle |",
+            "|---|---|---|---|---|---|---|"]
+    for r in results:
+        hand = (f"{r['reference_per_second'] / 1e6:.2f} | {r['ratio']:.2f}x" if "ratio" in r else "- | -")
+        name = r["workload"] + (" (float32)" if r.get("precision") == "float32" else "")
+        rows.append(f"| {name} | {r['particles']:,} | {r['particle_steps_per_second'] / 1e6:.2f} | {hand} | "
+                    f"{r['mean_neighbours']:.1f} | {r['bytes_per_particle']:,.0f} |")
+    return "\n".join(rows) + "\n"
+
+
 def plot(results, path):
     """Throughput against N (log x) for each workload and the hand-written loop."""
     import matplotlib
@@ -330,6 +342,9 @@ def main(args) -> int:
             json.dump(results, f, indent=1)
     if args.plot:
         plot(results, args.plot)
+    if args.table:
+        with open(args.table, "w") as f:
+            f.write(markdown(results))
     if args.save:
         with open(args.save, "w") as f:
             json.dump(baseline_of(results), f, indent=1)

@@ -276,6 +276,7 @@ def parser():
     b.add_argument("--save", metavar="BASELINE", help="write the measured ratios as a baseline")
     b.add_argument("--json", metavar="FILE", help="write every figure measured")
     b.add_argument("--plot", metavar="PNG", help="draw throughput against N")
+    b.add_argument("--table", metavar="MD", help="write the figures as docs/performance.md's table (Markdown)")
     b.set_defaults(fn=_cmd_bench)
     rd = sub.add_parser("render", help="draw a run's frames off-screen to PNG (spheres or fluid surface), "
                                        "and a movie")

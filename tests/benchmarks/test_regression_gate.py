@@ -53,3 +53,19 @@ def test_a_float32_measurement_reads_float32_copies_and_has_its_own_baseline_nam
     assert (key(wide), key(narrow)) == ("fluid-box/512", "fluid-box/512/float32")
     # the sorted copies of position, velocity, radius and inverse mass: 8 values a particle, 4 bytes fewer each
     assert wide["bytes_per_particle"] - narrow["bytes_per_particle"] == 8 * 4
+
+
+def test_bench_writes_its_figures_as_the_performance_table(tmp_path):
+    import json
+
+    from fisxkit.cli import main
+    table, figures = tmp_path / "t.md", tmp_path / "r.json"
+    assert main(["bench", "--n", "5", "6", "--steps", "2", "--repeat", "1", "--table", str(table),
+                 "--json", str(figures)]) == 0
+    header, rule, *rows = table.read_text().splitlines()
+    assert header.split(" | ")[1:3] == ["N", "fisxkit M particle-steps/s"] and rule.startswith("|---|")
+    for row, r in zip(rows, json.loads(figures.read_text()), strict=True):
+        cells = [c.strip() for c in row.strip("|").split("|")]
+        assert cells[:2] == ["fluid-box", f"{r['particles']:,}"]
+        assert float(cells[2]) == round(r["particle_steps_per_second"] / 1e6, 2)
+        assert cells[4] == f"{r['ratio']:.2f}x" and cells[6] == f"{r['bytes_per_particle']:,.0f}"
