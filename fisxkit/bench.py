@@ -13,19 +13,21 @@ semi-implicit Euler with dt = 1e-3. Workloads:
 * ``binders``: the lattice as one soft solid: repulsion, binders to the lattice neighbours and
   diagonals (bond loops), gravity, walls;
 * ``cylinders``: fluid-box with a rack of fixed rods through it: rods of radius 0.25 along x
-  at every fourth lattice plane in y and z (between two layers), each a chain of segments about
-  3.6 long (fluid-box's dynamics meet them through the ``cylinder`` shadows; 144 rods of 12 segments at
-  N = 125,000);
-* ``flood``: the bundled ``flood`` scene (9,072 fluid particles, a terrain of 3,200 faces in a
-  tray, two phases), timed after 1,000 steps (0.5 s: the water has reached the terrain); its N is
+  at y, z = 3.6 k inside the box (every fourth lattice plane, midway between two layers; n >= 5),
+  each a chain of about n / 4 segments (fluid-box's dynamics meet them through the ``cylinder``
+  shadows; 144 rods of 12 segments at n = 50);
+* ``flood``: the bundled ``flood`` scene (9,072 fluid particles, a terrain and a tray of 5,120
+  faces, two phases), timed after 1,000 steps (0.5 s: the water has reached the terrain; the
+  timed passes run on from there, so the figure depends on ``steps`` and ``repeat``); its N is
   the scene's whatever ``n`` says, and its hand-written loop runs the fluid-box of the nearest n³.
 
-Every figure is measured beside the hand-written loop of ``fisxkit/yardstick.py`` on the same
-lattice, passes alternated, best of each: the ratio is what the regression gate compares
-(absolute times on a shared machine are not stable; a ratio measured in one run is). Reported:
-particle-steps per second over the timed steps (compilation and 10 warm-up steps excluded),
-the ratio, the mean number of neighbours within 2.0 at the start, the bytes of the arrays per
-particle, and where the time went; ``--start`` adds the time to the first step from a cold
+Every figure is measured beside the hand-written loop of ``fisxkit/yardstick.py`` on the
+fluid-box lattice of the same n, passes alternated, best of each: the ratio is what the
+regression gate compares (absolute times on a shared machine are not stable; a ratio measured in
+one run is). Reported: particle-steps per second over the timed steps (compilation and the
+warm-up steps excluded: 10, flood 1,000, the hand loop 10 at most), the ratio, the mean number
+of free neighbours within four radii at the start (``mean_neighbours``), the bytes of the arrays
+per particle, and where the time went; ``--start`` adds the time to the first step from a cold
 kernel cache (compilation) and from a warm one.
 """
 from __future__ import annotations
@@ -111,12 +113,17 @@ nodes:
 """
 
 
+CYLINDERS_FROM = 5  # the smallest n with a rod inside the box
+
+
 def rack(n: int) -> str:
     """The ``cylinders`` workload's node: fixed rods along x at y, z = 3.6 k (k = 1, 2, ...
-    inside the box), each cut into segments of about 3.6."""
+    while 4 k < n: inside the box), each cut into round(n / 4) segments (about 3.6 long)."""
+    if n < CYLINDERS_FROM:
+        raise ValueError(f"the cylinders workload needs n >= {CYLINDERS_FROM} (a rod every fourth lattice plane)")
     side, pitch = n * SPACING, 4 * SPACING
-    across = pitch * np.arange(1, int(np.ceil(side / pitch)))
-    along = np.linspace(0.0, side, max(1, round(side / pitch)) + 1)
+    across = pitch * np.arange(1, (n - 1) // 4 + 1)  # integers: no rods on the walls by round-off
+    along = np.linspace(0.0, side, max(1, round(n / 4)) + 1)
     points, segments = [], []
     for y in across:
         for z in across:
@@ -155,9 +162,10 @@ def mean_neighbours(sim) -> float:
     h = 2.0; grid hash, exact)."""
     from fisxkit_plugins.kernels.binders import pairs_within
     free = ~sim.state.fixed
-    pos = sim.positions[free]
-    a, _ = pairs_within(pos, 4.0 * float(np.median(sim.state.radius[free])))
-    return 2.0 * len(a) / max(len(pos), 1)
+    if not free.any():
+        return 0.0
+    a, _ = pairs_within(sim.positions[free], 4.0 * float(np.median(sim.state.radius[free])))
+    return 2.0 * len(a) / free.sum()
 
 
 def footprint(sim) -> int:
@@ -190,20 +198,24 @@ def _timed(step, steps):
     return time.perf_counter() - t0
 
 
-def measure(n: int, steps: int = 200, threads: int = 0, repeat: int = 2, warmup: int = 10,
+def measure(n: int, steps: int = 200, threads: int = 0, repeat: int = 2, warmup: int | None = None,
             workload: str = "fluid-box", backend: str = "single-scope", reference: bool = True,
             precision: str = "float64") -> dict:
     """fisxkit on a workload of n³ particles (flood: the scene's) and (``reference``) the
     hand-written loop on the fluid-box lattice of the same n, passes alternated; the best pass of
-    each counts."""
+    each counts. ``warmup``: steps before the timed passes (default 10, flood ``FLOOD_WARMUP``;
+    flood's hand loop takes 10 at most: its box left to settle would be another workload)."""
     sim = fluid_box(n, threads, workload, backend, precision)
     neighbours = mean_neighbours(sim)  # before the first step: every process holds the whole box
-    if workload == "flood":
-        n, warmup = round(sim.comm.sum(sim.state.n) ** (1 / 3)), max(warmup, FLOOD_WARMUP)
+    flood = workload == "flood"
+    warmup = (FLOOD_WARMUP if flood else 10) if warmup is None else warmup
+    hand_warmup = min(warmup, 10) if flood else warmup
+    if flood:  # the scene's N (before the first step every rank holds all of it)
+        n = round(sim.state.n ** (1 / 3))
     hand = yardstick.Yardstick(n) if reference else None
     for k in range(warmup):
         sim.step()
-        if hand is not None and k < 10:  # flood's longer warm-up would let the hand loop's box settle
+        if hand is not None and k < hand_warmup:
             hand.step()
     sim.timings.clear()
     best, best_hand = float("inf"), float("inf")
@@ -316,6 +328,10 @@ def main(args) -> int:
     rank0 = world().rank == 0
     say = print if rank0 else _silent
     baseline = read_baseline(args.compare) if args.compare else None  # a bad file fails before the runs
+    if "cylinders" in args.workload and min(args.n) < CYLINDERS_FROM:  # and a bad size
+        from .files import InputError
+        raise InputError(f"--workload cylinders needs --n >= {CYLINDERS_FROM} (a rod every fourth lattice plane); "
+                         f"got {min(args.n)}")
     results = []
     for workload in args.workload:
         say(f"workload {workload}, backend {args.backend}, {args.precision}")

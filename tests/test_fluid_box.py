@@ -1,6 +1,9 @@
 """The fluid-box benchmark workload reproduces the reference physics (docs/performance.md),
 in fisxkit and in the hand-written loop every throughput ratio divides by."""
+import json
+
 import numpy as np
+import pytest
 
 from fisxkit import yardstick
 from fisxkit.bench import fluid_box, mean_neighbours
@@ -29,11 +32,16 @@ def test_the_hand_written_loop_computes_the_same_workload():
 
 
 def test_the_cylinders_workload_holds_the_fluid_off_its_rods():
-    """The rack: rods along x at every fourth lattice plane in y and z (between two layers of the
-    lattice), segments of 3.6; the cylinder shadows keep the fluid out of the rods' contact
-    distance (0.5 + 0.25), which it flows into without them."""
+    """The rack: rods along x at every fourth lattice plane in y and z (midway between two layers
+    of the lattice), segments of about 3.6. The lattice starts 0.58 from a rod's axis, inside the
+    contact distance 0.5 + 0.25: the cylinder shadows push it back, and it stays off; without
+    them it flows in."""
     from fisxkit.bench import SPACING, box_yaml, rack
     assert rack(20).count("[") - 2 == 16 * 6 + 16 * 5  # 16 rods of 6 points and 5 segments
+    # rods only inside the box, by integer counts (84: side / pitch is 21 + round-off)
+    assert rack(84).count("[") - 2 == 400 * 22 + 400 * 21 and rack(5).count("[") - 2 == 1 * 2 + 1 * 1
+    with pytest.raises(ValueError, match="needs n >= 5"):
+        rack(4)
     closest = {}
     for rods in (True, False):
         text = box_yaml(8, "cylinders")
@@ -61,3 +69,23 @@ def test_the_flood_workload_is_the_bundled_scene_on_the_backend_asked_for():
     ours = yaml.safe_load(flood_yaml(threads=1, backend="multi-scope", precision="float32"))
     assert ours.pop("backend") == {"type": "multi-scope", "threads": 1, "precision": "float32"}
     assert ours == shipped
+
+
+def test_the_flood_workload_runs_the_scene_once_after_its_warm_up(tmp_path, monkeypatch):
+    from fisxkit import bench
+    from fisxkit.cli import main
+    made = []
+    monkeypatch.setattr(bench, "FLOOD_WARMUP", 3)
+    monkeypatch.setattr(bench, "fluid_box", lambda *a, _make=bench.fluid_box, **k: made.append(_make(*a, **k)) or made[-1])
+    figures = tmp_path / "r.json"
+    assert main(["bench", "--n", "5", "6", "--steps", "2", "--repeat", "1", "--workload", "flood",
+                 "--json", str(figures)]) == 0
+    (r,) = json.loads(figures.read_text())  # one run whatever --n says
+    assert (r["workload"], r["particles"], r["n"]) == ("flood", 11754, 23)  # the hand loop on 23^3
+    assert len(made) == 1 and abs(made[0].state.time - (3 + 2 * 1) * 5e-4) < 1e-12  # warm-up, then the pass
+
+
+def test_the_cylinders_workload_refuses_a_box_too_small_for_a_rod(capsys):
+    from fisxkit.cli import main
+    assert main(["bench", "--n", "20", "4", "--workload", "fluid-box", "cylinders"]) == 2
+    assert "--workload cylinders needs --n >= 5 (a rod every fourth lattice plane); got 4" in capsys.readouterr().err

@@ -58,14 +58,19 @@ def test_a_float32_measurement_reads_float32_copies_and_has_its_own_baseline_nam
 def test_bench_writes_its_figures_as_the_performance_table(tmp_path):
     import json
 
+    from fisxkit.bench import markdown
     from fisxkit.cli import main
     table, figures = tmp_path / "t.md", tmp_path / "r.json"
     assert main(["bench", "--n", "5", "6", "--steps", "2", "--repeat", "1", "--table", str(table),
                  "--json", str(figures)]) == 0
     header, rule, *rows = table.read_text().splitlines()
-    assert header.split(" | ")[1:3] == ["N", "fisxkit M particle-steps/s"] and rule.startswith("|---|")
+    docs = (Path(__file__).parents[2] / "docs" / "performance.md").read_text().splitlines()
+    assert header in docs and docs[docs.index(header) + 1] == rule  # the docs' own table
     for row, r in zip(rows, json.loads(figures.read_text()), strict=True):
-        cells = [c.strip() for c in row.strip("|").split("|")]
-        assert cells[:2] == ["fluid-box", f"{r['particles']:,}"]
-        assert float(cells[2]) == round(r["particle_steps_per_second"] / 1e6, 2)
-        assert cells[4] == f"{r['ratio']:.2f}x" and cells[6] == f"{r['bytes_per_particle']:,.0f}"
+        assert row == (f"| fluid-box | {r['particles']:,} | {r['particle_steps_per_second'] / 1e6:.2f} | "
+                       f"{r['reference_per_second'] / 1e6:.2f} | {r['ratio']:.2f}x | {r['mean_neighbours']:.1f} | "
+                       f"{r['bytes_per_particle']:,.0f} |")
+    # a float32 row is named so; a row measured without the hand loop (under mpiexec) has no ratio
+    alone = {"workload": "flood", "particles": 11754, "precision": "float32", "particle_steps_per_second": 1.5e6,
+             "mean_neighbours": 25.06, "bytes_per_particle": 1324.4}
+    assert markdown([alone]).splitlines()[2] == "| flood (float32) | 11,754 | 1.50 | - | - | 25.1 | 1,324 |"
