@@ -30,6 +30,7 @@ class Aside:
 
     def __init__(self):
         self.children = []
+        self.refused = False  # a fork failed: compile here from then on
 
     @staticmethod
     def possible(comm) -> bool:
@@ -46,15 +47,22 @@ class Aside:
         sig = tuple(numba.typeof(a) for a in args)
         if sig in kernel.overloads:
             return False
-        self.call(lambda: kernel.compile(sig), sys.modules[kernel.py_func.__module__], 0 if heavy else LIGHT)
-        return True
+        return self.call(lambda: kernel.compile(sig), sys.modules[kernel.py_func.__module__], 0 if heavy else LIGHT)
 
-    def call(self, compile_some, module, nice=LIGHT) -> None:
+    def call(self, compile_some, module, nice=LIGHT) -> bool:
         """Run ``compile_some()`` in a child process, which counts the functions of ``module`` it
-        compiled (those ``module`` names: a generated module names the shared sums it calls)."""
+        compiled (those ``module`` names: a generated module names the shared sums it calls).
+        False where no child could be started (a process limit, memory): from then on nothing is
+        forked, and what would have been compiled aside is compiled here when it first runs."""
+        if self.refused:
+            return False
         sys.stdout.flush()
         sys.stderr.flush()
-        pid = os.fork()
+        try:
+            pid = os.fork()
+        except OSError:
+            self.refused = True
+            return False
         if pid == 0:  # the child: compile, say how many functions of the module it compiled, leave
             code = FAILED
             try:
@@ -65,6 +73,7 @@ class Aside:
             finally:
                 os._exit(code)
         self.children.append(pid)
+        return True
 
     def finish(self) -> int:
         """Wait for every child; how many functions of their kernels' modules they compiled (a

@@ -146,3 +146,25 @@ def test_a_pass_handed_aside_leaves_the_run_as_it_was(monkeypatch):
     assert {"gather_phase1", "bodies", "shadow_list_faces", "shadow_list_cylinders"} <= set(heavies)
     assert np.array_equal(plain, handed) and rebuilt == rebuilt_handed
     assert 0.0 < plain[4:7, 2].min() < 0.07  # the drops met the floor's faces and stayed above them
+
+
+def test_a_first_run_where_no_child_can_be_forked_compiles_here(tmp_path):
+    """fork failing (a process limit): a first run in a fresh cache compiles everything in this
+    process instead, forks once only, and steps as a run that loaded its kernels."""
+    (tmp_path / "basin.yaml").write_text(SCENE)
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "numba"), FISXKIT_CACHE_DIR=str(tmp_path / "kernels"))
+    code = ("import errno, os\nimport numpy as np\nimport fisxkit\nfrom fisxkit import aside\n"
+            "tries = []\n"
+            "def fork():\n    tries.append(1)\n    raise OSError(errno.EAGAIN, 'Resource temporarily unavailable')\n"
+            "os.fork = fork\naside.Aside.possible = staticmethod(lambda comm: True)\n"
+            "sim = fisxkit.load_scene('basin.yaml')\ndone = sim.prepare_kernels()\n"
+            "for _ in range(300):\n    sim.step()\n"
+            "np.save('pos.npy', sim.state.position)\nprint(len(tries), done['compiled'] > 0)")
+    done = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, env=env, capture_output=True, text=True,
+                          timeout=300, check=False)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.split() == ["1", "True"]  # one failed fork, then none tried; the kernels compiled here
+    sim = from_text(SCENE, "basin.yaml")
+    for _ in range(300):
+        sim.step()
+    np.testing.assert_allclose(np.load(tmp_path / "pos.npy"), sim.state.position, rtol=0, atol=1e-12)
