@@ -328,10 +328,13 @@ def main(args) -> int:
     rank0 = world().rank == 0
     say = print if rank0 else _silent
     baseline = read_baseline(args.compare) if args.compare else None  # a bad file fails before the runs
-    if "cylinders" in args.workload and min(args.n) < CYLINDERS_FROM:  # and a bad size
-        from .files import InputError
+    from .files import InputError
+    if "cylinders" in args.workload and min(args.n) < CYLINDERS_FROM:  # and a bad size or combination
         raise InputError(f"--workload cylinders needs --n >= {CYLINDERS_FROM} (a rod every fourth lattice plane); "
                          f"got {min(args.n)}")
+    if args.precision == "float32" and args.backend != "single-scope":
+        raise InputError(f"--precision float32 is single-scope's (its backend key precision); {args.backend} "
+                         "reads float64")
     results = []
     for workload in args.workload:
         say(f"workload {workload}, backend {args.backend}, {args.precision}")

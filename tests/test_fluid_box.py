@@ -85,7 +85,10 @@ def test_the_flood_workload_runs_the_scene_once_after_its_warm_up(tmp_path, monk
     assert len(made) == 1 and abs(made[0].state.time - (3 + 2 * 1) * 5e-4) < 1e-12  # warm-up, then the pass
 
 
-def test_the_cylinders_workload_refuses_a_box_too_small_for_a_rod(capsys):
+def test_bench_refuses_a_box_too_small_for_a_rod_and_float32_off_single_scope_before_any_run(capsys):
     from fisxkit.cli import main
     assert main(["bench", "--n", "20", "4", "--workload", "fluid-box", "cylinders"]) == 2
     assert "--workload cylinders needs --n >= 5 (a rod every fourth lattice plane); got 4" in capsys.readouterr().err
+    assert main(["bench", "--n", "5", "--backend", "multi-scope", "--precision", "float32"]) == 2
+    assert "--precision float32 is single-scope's (its backend key precision); multi-scope reads float64" in \
+        capsys.readouterr().err
