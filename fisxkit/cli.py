@@ -257,7 +257,8 @@ def parser():
     rp.set_defaults(fn=_cmd_report)
     b = sub.add_parser("bench", help="throughput of the benchmark workloads in particle-steps per second, "
                                      "beside a hand-written loop; --compare gates regressions")
-    b.add_argument("--n", type=at_least(2), nargs="+", default=[50], help="particles per box edge of the lattice (fluid-box: N = n^3; flood: unused)")
+    b.add_argument("--n", type=at_least(2), nargs="+", default=[50],
+                   help="particles per box edge of the lattice (fluid-box: N = n^3; flood: unused)")
     b.add_argument("--steps", type=at_least(1), default=200)
     b.add_argument("--threads", type=at_least(0), default=0, help="0: all cores")
     b.add_argument("--repeat", type=at_least(1), default=2, help="timed passes of each side, alternated; the best counts")
