@@ -25,7 +25,7 @@ Every figure is measured beside the hand-written loop of ``fisxkit/yardstick.py`
 fluid-box lattice of the same n, passes alternated, best of each: the ratio is what the
 regression gate compares (absolute times on a shared machine are not stable; a ratio measured in
 one run is). Reported: particle-steps per second over the timed steps (compilation and the
-warm-up steps excluded: 10, flood 1,000, the hand loop 10 at most), the ratio, the mean number
+warm-up steps excluded: 10, flood 1,000 with its hand loop 10 at most), the ratio, the mean number
 of free neighbours within four radii at the start (``mean_neighbours``), the bytes of the arrays
 per particle, and where the time went; ``--start`` adds the time to the first step from a cold
 kernel cache (compilation) and from a warm one.
